@@ -332,7 +332,8 @@ def sweep_cmd(velocities: str, cells: int, duration: float, out_dir: str, as_jso
 
     speeds = parse_velocities(velocities)
     params = load_parameters(params_file, overrides)
-    evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration)
+    evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
+                                                    pressure_jump=True)
     result = sweep(speeds, evaluator.run, params)
     summary = {**result.as_summary(), "cells": cells, "duration_s": duration}
     with atomic_directory(out_dir) as tmp:

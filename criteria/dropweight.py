@@ -3,7 +3,8 @@
 Adapter between :func:`pbxmat.dropweight.run_dropweight` and :mod:`criteria.verdict`.  Per
 monitored point, the driver's result gives the reactive history (burn term on after the point's
 first critical event), the inert rerun of the same point (``inert``, computed only when a hot
-spot reached its critical temperature) and the hot-spot summary ``hotspot_ignition`` (the first
+spot reached its critical temperature and the run integrates the P-jump criterion, see
+:class:`DropWeightEvaluator`) and the hot-spot summary ``hotspot_ignition`` (the first
 critical event: time, mechanism, temperature, Frank-Kamenetskii cross-check).  Hence
 
 - a point without a critical event has no Tc time and is not ignited;
@@ -172,19 +173,34 @@ class DropWeightEvaluator:
     duration_s : float
         Simulated time [s] (numerical setting).
     driver_options : mapping
-        Passed to ``pbxmat.driver.run_point`` (e.g. ``rtol``).
+        Passed to ``pbxmat.driver.run_points`` (e.g. ``rtol``).
+    pressure_jump : bool or None
+        After a point's first critical event, integrate the burn and the inert reference of the
+        pressure-jump criterion (``run_points(burn=...)``).  None: only when the verdict needs
+        them, i.e. with ``params.criteria.require_pressure_jump``; under the Tc verdict of the
+        defaults a search then skips them (about a third of an igniting evaluation) and its
+        point records carry no P-jump time.  The sweep asks for them (True).
     """
 
     params: Parameters
     cells: int = 40
     duration_s: float = 300e-6
     driver_options: Mapping[str, Any] = field(default_factory=dict)
+    pressure_jump: bool | None = None
 
     @classmethod
     def from_parameters(cls, params: Parameters, *, cells: int = 40, duration_s: float = 300e-6,
+                        pressure_jump: bool | None = None,
                         **driver_options: Any) -> DropWeightEvaluator:
         """The evaluator of ``params`` with the column's ``cells`` and ``duration_s`` [s]."""
-        return cls(params, cells, duration_s, dict(driver_options))
+        return cls(params, cells, duration_s, dict(driver_options), pressure_jump)
+
+    @property
+    def integrates_pressure_jump(self) -> bool:
+        """Whether the runs integrate the burn and the inert reference (see ``pressure_jump``)."""
+        if self.pressure_jump is not None:
+            return self.pressure_jump
+        return bool(self.params.criteria.require_pressure_jump)
 
     def run(self, velocity: float) -> Any:
         """The drop-weight run (column and points A-G) at ``velocity`` [m/s]."""
@@ -192,7 +208,8 @@ class DropWeightEvaluator:
 
         try:
             return run_dropweight(self.params, velocity, cells=self.cells,
-                                  duration=self.duration_s, **dict(self.driver_options))
+                                  duration=self.duration_s, burn=self.integrates_pressure_jump,
+                                  **dict(self.driver_options))
         except SolverError as exc:
             raise exc.with_context(f"impact velocity {velocity:g} m/s") from None
 
@@ -217,13 +234,15 @@ def search_summary(result: CriticalVelocityResult,
     dict
         The keys of :meth:`CriticalVelocityResult.as_summary` (critical_velocity_m_s [m/s],
         bracket_m_s [m/s], EK_J [J], drop_height_m [m], first_ignition_point, mechanism, ...),
-        each evaluation with its one-line verdict and point records, and cells, duration_s [s].
+        each evaluation with its one-line verdict and point records, and cells, duration_s [s]
+        and pressure_jump_integrated (whether the P-jump times were computed).
     """
     summary = result.as_summary()
     summary["evaluations"] = [{**e.as_summary(), "verdict": e.describe(),
                                "points": e.payload.get("points", [])}
                               for e in result.evaluations]
-    summary.update(cells=evaluator.cells, duration_s=evaluator.duration_s)
+    summary.update(cells=evaluator.cells, duration_s=evaluator.duration_s,
+                   pressure_jump_integrated=evaluator.integrates_pressure_jump)
     return summary
 
 

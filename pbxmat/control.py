@@ -8,7 +8,9 @@ strain control (a = 0, b = 1), stress control (a = 1, b = 0; a component left ou
 control with g = 0, i.e. traction-free) or spring control (a = 1, b = k, the elastic sleeve of
 the drop-weight column).  The stress rate is affine in D except through the crack-speed limit
 and the rate-dependent terms, so Newton's method with the frozen tangent of
-``MaterialModel.tangent`` converges in two or three evaluations.
+``MaterialModel.tangent`` converges in two or three evaluations.  The terms of the state alone
+(``MaterialModel.state_terms``: EOS, plastic flow, crack growth, porosity, reaction) are computed
+once per solve; each iteration costs only the strain-rate part (``MaterialModel.rates_at``).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def solve_strain_rate(model, y: np.ndarray, D_guess: np.ndarray, a: np.ndarray, 
 
     Parameters
     ----------
-    model : MaterialModel
+    model : MaterialModel (``state_terms`` and ``rates_at``)
     y : (n, size) state
     D_guess : (n, 6) starting strain rate [1/s] (the previous solution is a good one)
     a, b : (n, 6) control coefficients (a [-], b [Pa] for spring control, 1 for strain control)
@@ -53,13 +55,14 @@ def solve_strain_rate(model, y: np.ndarray, D_guess: np.ndarray, a: np.ndarray, 
     SolverError
         If the residual does not fall below its tolerance within CONTROL_MAX_ITER iterations.
     """
+    terms = model.state_terms(y, burning)
     if g is not None:
-        g_dot = g_dot + (g - (a * model.stress(y) + b * model.strain(y))) / drift_time
+        g_dot = g_dot + (g - (a * terms["stress"] + b * model.strain(y))) / drift_time
     strain_rows = a == 0.0
     D = np.where(strain_rows, g_dot / np.where(strain_rows, b, 1.0), D_guess)
     J = None
     for _ in range(CONTROL_MAX_ITER):
-        ydot, info = model.rates(y, D, burning)
+        ydot, info = model.rates_at(terms, D)
         res = g_dot - (a * info["stress_rate"] + b * D)
         scale = (np.abs(a) * (np.abs(info["stress_rate"])
                               + info["A"][:, None] * np.max(np.abs(D), axis=1, keepdims=True))
@@ -69,7 +72,7 @@ def solve_strain_rate(model, y: np.ndarray, D_guess: np.ndarray, a: np.ndarray, 
         if J is None:
             J = a[:, :, None] * model.tangent(info) + b[:, :, None] * np.eye(6)[None]
         D = D + np.linalg.solve(J, res[:, :, None])[:, :, 0]
-    ydot, info = model.rates(y, D, burning)
+    ydot, info = model.rates_at(terms, D)
     res = g_dot - (a * info["stress_rate"] + b * D)
     if np.all(np.abs(res) <= CONTROL_ACCEPT * scale + 1e-300):
         return D, ydot, info

@@ -41,7 +41,8 @@ class PointResult:
     final state, hot-spot events and run statistics (JSON-ready); solution : the raw states of
     the run before the critical event; hotspots : the hot-spot results and events (None when
     hot spots were not asked for); inert : the same point without any reaction (computed only
-    when a hot spot reached its critical temperature: the reference of the P-jump criterion)
+    when a hot spot reached its critical temperature and ``burn`` is on: the reference of the
+    P-jump criterion)
     """
 
     name: str
@@ -154,7 +155,7 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
                t_out: np.ndarray | None = None, n_out: int = DEFAULT_N_OUT,
                method: str = "cvode", rtol: float = DEFAULT_RTOL,
                dt: float = DEFAULT_DT_EXPLICIT, reactive: bool = True,
-               hotspots: bool = False,
+               hotspots: bool = False, burn: bool = True,
                walls: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
                axis: str | None = None) -> dict[str, PointResult]:
     """Integrate several points together; one ``PointResult`` per path name.
@@ -169,6 +170,10 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
     reactive : False for a run without any reaction
     hotspots : integrate the hot spots (MODEL.md 7), find their critical events and run the
         burn term of MODEL.md 8 from the point's first critical event on
+    burn : with ``hotspots`` and ``reactive``: after a point's first critical event, integrate
+        the burn and the inert reference run of the pressure-jump criterion (MODEL.md 10);
+        False leaves the point's history unburnt and without a reference (the Tc verdict
+        needs only the event, which the hot spots give)
     walls : point name -> (time [s], |tau_wall| [Pa], |v_z| [m/s]) for the sleeve-wall hot spot
     axis : loading component whose peak the summary reports (the ready-made tests set it)
     """
@@ -198,7 +203,7 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
         if hotspots:
             hs = solve_point_hotspots(params, hist, walls.get(name))
             first = hs.first
-            if first is not None and reactive:
+            if first is not None and reactive and burn:
                 k = int(np.searchsorted(sol.t, first.time_s))
                 path = paths[name]
                 tail = integrate(model, [path], sol.t[k:], y0=sol.y[i:i + 1, k],

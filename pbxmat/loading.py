@@ -23,6 +23,7 @@ convention is tension positive, so compression comes out negative):
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -73,13 +74,18 @@ class LoadingPath:
                                  "values")
             clean[comp] = (kind, v)
         self.controls = clean
-        self._interp = {}
-        for comp, (_, v) in self.controls.items():
-            if self.smooth:
-                f = PchipInterpolator(self.time, v)
-                self._interp[comp] = (f, f.derivative())
-            else:
-                self._interp[comp] = None
+        #: the controlled components' indices and, per interval of ``time``, the polynomial
+        #: coefficients of their values (highest power first, (order + 1, N - 1, m)): PCHIP
+        #: cubics when smooth, else the linear interpolant
+        self._rows = np.array([COMPONENTS.index(c) for c in clean], dtype=int)
+        values = np.stack([v for _, v in clean.values()], axis=1) if clean \
+            else np.zeros((self.time.size, 0))
+        if self.smooth:
+            self._coef = PchipInterpolator(self.time, values, axis=0).c
+        else:
+            slope = np.diff(values, axis=0) / np.diff(self.time)[:, None]
+            self._coef = np.stack([slope, values[:-1]])
+        self._knots = self.time.tolist()  # for bisect, far cheaper per call than searchsorted
 
     @property
     def duration(self) -> float:
@@ -104,20 +110,17 @@ class LoadingPath:
 
     def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Imposed values g(t) and rates g_dot(t), (6,) each (zeros for free components)."""
+        i = min(max(bisect.bisect_right(self._knots, t) - 1, 0), len(self._knots) - 2)
+        coef = self._coef[:, i]
+        h = t - self._knots[i]
+        value, rate = coef[0], np.zeros_like(coef[0])
+        for c in coef[1:]:  # Horner, with the derivative alongside
+            rate = rate * h + value
+            value = value * h + c
         g = np.zeros(6)
         g_dot = np.zeros(6)
-        tt = self.time
-        for comp, (_, v) in self.controls.items():
-            k = COMPONENTS.index(comp)
-            interp = self._interp[comp]
-            if interp is not None:
-                g[k] = float(interp[0](t))
-                g_dot[k] = float(interp[1](t))
-                continue
-            i = int(np.clip(np.searchsorted(tt, t, side="right") - 1, 0, tt.size - 2))
-            slope = (v[i + 1] - v[i]) / (tt[i + 1] - tt[i])
-            g[k] = v[i] + slope * (t - tt[i])
-            g_dot[k] = slope
+        g[self._rows] = value
+        g_dot[self._rows] = rate
         return g, g_dot
 
     def breakpoints(self) -> np.ndarray:

@@ -104,6 +104,20 @@ class MaterialModel:
         -------
         ydot : (n, size) time derivative of the state
         info : dict of arrays (see ``INFO_UNITS`` for names and units)
+
+        Equal to ``rates_at(state_terms(y, burning), D)``.
+        """
+        return self.rates_at(self.state_terms(y, burning), D)
+
+    def state_terms(self, y: np.ndarray,
+                    burning: np.ndarray | bool = False) -> dict[str, np.ndarray]:
+        """Everything in the rates that depends on the state y (n, size) alone.
+
+        The strain rate enters the rates only afterwards, affinely except for the effective
+        rate |D'| (``rates_at``); a mixed-control solve evaluates these terms once and tries
+        strain rates at the cost of ``rates_at`` alone.  The returned dict holds the D-free
+        part of the state rate (``ydot0``, its D-dependent slots still empty) and the derived
+        quantities of ``INFO_UNITS`` that do not involve D.
         """
         p = self.params
         sl = self._sl
@@ -128,27 +142,20 @@ class MaterialModel:
         # plasticity (MODEL.md 4)
         pl = gurson.plastic_flow(s, pres, sigma_e, f_star, eps_p, p.plasticity)
         D_p = pl["D_p"]
-        tr_Dp = trace(D_p)
 
         # dominant crack and growth (MODEL.md 3)
-        values, vectors = principal(sigma)
+        values, _ = principal(sigma)
         crack = dominant_crack.crack_types(values[:, 0], values[:, 2], self.nu, p.crack.mu_s)
         K = crack_growth.stress_intensity(c, crack.g)
-        D_dev = deviator(D)
-        eps_dot_eff = np.sqrt(1.5 * np.maximum(double_dot(D_dev, D_dev), 0.0))
         # the crack-speed law sees the effective rate through a first-order lag (docs/model.md)
         rate_seen = y[:, sl["rate_seen"]][:, 0]
         v_res = crack_growth.crack_speed_limit(rate_seen, p.crack.beta_v, p.crack.alpha_v,
                                                p.crack.v_max)
         c_dot = crack_growth.growth_rate(K, p.crack.K0, p.crack.m, v_res)
 
-        # viscoelastic deviator (MODEL.md 2)
-        e_star = D_dev - deviator(D_p)
-        s_n_dot, s_dot = viscoelastic.maxwell_rates(s_n, e_star, c, c_dot, self.G_n, self.r_n,
-                                                    p.crack.a_cr)
+        # viscoelastic dissipation (MODEL.md 2)
         W_ve = viscoelastic.viscous_heating(s_n, self.G_n, self.r_n)
         W_cr = viscoelastic.crack_dissipation(s, c, c_dot, self.G, p.crack.a_cr)
-        W_cr_work = viscoelastic.crack_strain_power(s, s_dot, c, c_dot, self.G, p.crack.a_cr)
 
         # porosity (MODEL.md 6)
         f_c_dot, f_sh_dot = porosity.porosity_rates(f_c, f_star, s, sigma_e, D_p,
@@ -164,62 +171,93 @@ class MaterialModel:
             burn = np.zeros(n)
         lam_dot = lam_a_dot + burn
 
-        # energy, density, pressure rate
-        tr_D = trace(D)
-        stress_power = double_dot(sigma, D)
-        e_dot = stress_power / rho + p.reaction.Q_r * lam_dot
-        rho_dot = -rho * tr_D
-        p_dot = eq.dp_drho * rho_dot + eq.dp_de * e_dot + eq.dp_df * f_c_dot
-        sigma_dot = s_dot - p_dot[:, None] * NORMAL
-
-        # bulk temperature (MODEL.md 8)
-        T_mech_dot = thermal.mechanical_heating(p.thermal.chi, pl["plastic_power"], W_ve, W_cr,
-                                                p.eos.Gamma_s, rho, p.thermal.c_v, T_b, tr_D,
-                                                tr_Dp)
-        T_dot = T_mech_dot + p.reaction.Q_r * lam_a_dot / p.thermal.c_v
-
         # crack-face contact (MODEL.md 7.1): only a closed shear crack (type IV) rubs
         contact = np.where(crack.crack_type == 4, np.maximum(-crack.sigma_n, 0.0), 0.0)
         x = viscoelastic.crack_compliance(c, p.crack.a_cr)
 
-        ydot = np.empty_like(y)
-        ydot[:, sl["strain"]] = D
-        ydot[:, sl["s_n"]] = s_n_dot.reshape(n, 30)
-        ydot[:, sl["c"]] = c_dot[:, None]
-        ydot[:, sl["f_c"]] = f_c_dot[:, None]
-        ydot[:, sl["f_sh"]] = f_sh_dot[:, None]
-        ydot[:, sl["eps_p"]] = pl["eps_p_dot"][:, None]
-        ydot[:, sl["plastic_strain"]] = D_p
-        ydot[:, sl["rho"]] = rho_dot[:, None]
-        ydot[:, sl["e_int"]] = e_dot[:, None]
-        ydot[:, sl["T_b"]] = T_dot[:, None]
-        ydot[:, sl["lam_a"]] = lam_a_dot[:, None]
-        ydot[:, sl["lam"]] = lam_dot[:, None]
-        ydot[:, sl["T_mech"]] = T_mech_dot[:, None]
-        ydot[:, sl["W_work"]] = stress_power[:, None]
-        ydot[:, sl["W_ve"]] = W_ve[:, None]
-        ydot[:, sl["W_p"]] = pl["plastic_power"][:, None]
-        ydot[:, sl["W_cr"]] = W_cr[:, None]
-        ydot[:, sl["W_cr_work"]] = W_cr_work[:, None]
-        ydot[:, sl["rate_seen"]] = ((eps_dot_eff - rate_seen) / p.crack.tau_rate)[:, None]
+        ydot0 = np.empty_like(y)
+        ydot0[:, sl["c"]] = c_dot[:, None]
+        ydot0[:, sl["f_c"]] = f_c_dot[:, None]
+        ydot0[:, sl["f_sh"]] = f_sh_dot[:, None]
+        ydot0[:, sl["eps_p"]] = pl["eps_p_dot"][:, None]
+        ydot0[:, sl["plastic_strain"]] = D_p
+        ydot0[:, sl["lam_a"]] = lam_a_dot[:, None]
+        ydot0[:, sl["lam"]] = lam_dot[:, None]
+        ydot0[:, sl["W_ve"]] = W_ve[:, None]
+        ydot0[:, sl["W_p"]] = pl["plastic_power"][:, None]
+        ydot0[:, sl["W_cr"]] = W_cr[:, None]
 
         A = 2.0 * self.G / (1.0 + x)
         G_eff = self.G / (1.0 + x)
         stiff = np.maximum(self.r_n.max(), 3.0 * G_eff * pl["eps_p_dot"]
                            / (p.plasticity.C_JC * np.maximum(pl["Y_M"], 1.0)))
-        info = {
-            "stress": sigma, "stress_rate": sigma_dot, "pressure": pres, "von_mises": sigma_e,
+        return {
+            "ydot0": ydot0, "s_n": s_n, "x": x, "T_b": T_b, "lam_dot": lam_dot,
+            "lam_a_dot": lam_a_dot, "dp_drho": eq.dp_drho, "dp_df": eq.dp_df,
+            "stress": sigma, "pressure": pres, "von_mises": sigma_e,
             "deviator": s, "D_p": D_p, "Y_M": pl["Y_M"], "f_star": f_star,
             "damage": viscoelastic.damage(c, p.crack.a_cr), "crack_radius": c, "crack_rate": c_dot,
             "crack_type": crack.crack_type, "K": K, "sigma_n": crack.sigma_n,
             "tau": crack.tau, "contact_stress": contact,
             "slip": self.slip(values[:, 0], values[:, 2], c),
-            "W_ve": W_ve, "W_p": pl["plastic_power"], "W_cr": W_cr, "T_mech_rate": T_mech_dot,
+            "W_ve": W_ve, "W_p": pl["plastic_power"], "W_cr": W_cr,
             "porosity_rate": f_c_dot, "T_bulk": T_b, "lam": lam, "lam_a": lam_a,
             "A": A, "K_t": rho * eq.dp_drho, "dp_de": eq.dp_de, "rho": rho,
             "wave_modulus": rho * eq.dp_drho + 4.0 / 3.0 * G_eff, "stiffness_rate": stiff,
-            "eps_dot_eff": eps_dot_eff, "rate_seen": rate_seen,
+            "rate_seen": rate_seen,
         }
+
+    #: the working entries of ``state_terms`` that ``rates_at`` does not pass on in ``info``
+    _WORKING = ("ydot0", "s_n", "x", "T_b", "lam_dot", "lam_a_dot", "dp_drho", "dp_df")
+
+    def rates_at(self, st: dict[str, np.ndarray],
+                 D: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """``rates`` from the state's terms ``st`` (``state_terms``) for the strain rate D (n, 6)
+        [1/s]: the viscoelastic stress rates, energy, density, pressure and temperature rates.
+
+        Returns (ydot, info) as ``rates``.
+        """
+        p = self.params
+        sl = self._sl
+        n = D.shape[0]
+        s, D_p, c, c_dot, rho = st["deviator"], st["D_p"], st["crack_radius"], st["crack_rate"], \
+            st["rho"]
+        D_dev = deviator(D)
+        eps_dot_eff = np.sqrt(1.5 * np.maximum(double_dot(D_dev, D_dev), 0.0))
+
+        # viscoelastic deviator (MODEL.md 2)
+        e_star = D_dev - deviator(D_p)
+        s_n_dot, s_dot = viscoelastic.maxwell_rates(st["s_n"], e_star, c, c_dot, self.G_n,
+                                                    self.r_n, p.crack.a_cr)
+        W_cr_work = viscoelastic.crack_strain_power(s, s_dot, c, c_dot, self.G, p.crack.a_cr)
+
+        # energy, density, pressure rate
+        tr_D = trace(D)
+        stress_power = double_dot(st["stress"], D)
+        e_dot = stress_power / rho + p.reaction.Q_r * st["lam_dot"]
+        rho_dot = -rho * tr_D
+        p_dot = st["dp_drho"] * rho_dot + st["dp_de"] * e_dot + st["dp_df"] * st["porosity_rate"]
+        sigma_dot = s_dot - p_dot[:, None] * NORMAL
+
+        # bulk temperature (MODEL.md 8)
+        T_mech_dot = thermal.mechanical_heating(p.thermal.chi, st["W_p"], st["W_ve"], st["W_cr"],
+                                                p.eos.Gamma_s, rho, p.thermal.c_v, st["T_b"],
+                                                tr_D, trace(D_p))
+        T_dot = T_mech_dot + p.reaction.Q_r * st["lam_a_dot"] / p.thermal.c_v
+
+        ydot = st["ydot0"].copy()
+        ydot[:, sl["strain"]] = D
+        ydot[:, sl["s_n"]] = s_n_dot.reshape(n, 30)
+        ydot[:, sl["rho"]] = rho_dot[:, None]
+        ydot[:, sl["e_int"]] = e_dot[:, None]
+        ydot[:, sl["T_b"]] = T_dot[:, None]
+        ydot[:, sl["T_mech"]] = T_mech_dot[:, None]
+        ydot[:, sl["W_work"]] = stress_power[:, None]
+        ydot[:, sl["W_cr_work"]] = W_cr_work[:, None]
+        ydot[:, sl["rate_seen"]] = ((eps_dot_eff - st["rate_seen"]) / p.crack.tau_rate)[:, None]
+
+        info = {k: v for k, v in st.items() if k not in self._WORKING}
+        info.update(stress_rate=sigma_dot, T_mech_rate=T_mech_dot, eps_dot_eff=eps_dot_eff)
         return ydot, info
 
     def slip(self, sigma1: np.ndarray, sigma3: np.ndarray, c: np.ndarray) -> np.ndarray:

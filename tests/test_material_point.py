@@ -294,3 +294,74 @@ def test_a_point_that_cannot_carry_its_stress_stops_with_a_named_error(params):
         integrate(model, [path], t, y0=y0, names=["wall"])
     assert err.value.point == "wall" and err.value.variable == "strain"
     assert 0.0 < err.value.time_s < t[-1]
+
+
+def test_stress_rate_is_affine_in_the_strain_rate_with_the_exact_tangent(params):
+    """sigma_dot(D2) - sigma_dot(D1) = tangent : (D2 - D1) from one set of state terms, on a
+    loaded (plastic, cracked, porous) state: what lets the control solve stop after one
+    Newton step, and evaluate the state terms once."""
+    from pbxmat.material import MaterialModel
+
+    model = MaterialModel(params)
+    y = run_test(params, "uniaxial-stress", rate=1e3, strain=0.04, n_out=21).solution.y[0, -1:]
+    rng = np.random.default_rng(7)
+    terms = model.state_terms(y)
+    D1, D2 = rng.normal(scale=1e3, size=(2, 1, 6))
+    _, info1 = model.rates_at(terms, D1)
+    _, info2 = model.rates_at(terms, D2)
+    predicted = np.einsum("nij,nj->ni", model.tangent(info1), D2 - D1)
+    change = info2["stress_rate"] - info1["stress_rate"]
+    np.testing.assert_allclose(change, predicted, rtol=1e-9, atol=1e-9 * np.abs(change).max())
+    ydot, info = model.rates(y, D2)
+    np.testing.assert_array_equal(ydot, model.rates_at(terms, D2)[0])
+
+
+def test_control_solve_evaluates_the_state_terms_once(params):
+    from pbxmat.control import solve_strain_rate
+    from pbxmat.loading import ready_made
+    from pbxmat.material import MaterialModel
+
+    class Counting(MaterialModel):
+        calls = {"state_terms": 0, "rates_at": 0}
+
+        def state_terms(self, y, burning=False):
+            self.calls["state_terms"] += 1
+            return super().state_terms(y, burning)
+
+        def rates_at(self, st, D):
+            self.calls["rates_at"] += 1
+            return super().rates_at(st, D)
+
+    model = Counting(params)
+    y = run_test(params, "uniaxial-stress", rate=1e3, strain=0.04, n_out=21).solution.y[0, -1:]
+    a, b = ready_made("uniaxial-stress", 1e3, 0.04).coefficients()
+    g_dot = np.where(a == 0.0, -1e3, 0.0)[None]
+    D, _, info = solve_strain_rate(model, y, np.zeros((1, 6)), a[None], b[None], g_dot)
+    assert model.calls["state_terms"] == 1 and model.calls["rates_at"] <= 3
+    assert abs(D[0, 2] + 1e3) < 1e-9 and np.abs(info["stress_rate"][0, [0, 1, 3, 4, 5]]).max() \
+        < 1e-6 * np.abs(info["stress_rate"]).max()
+
+
+@pytest.mark.parametrize("smooth", [False, True])
+def test_path_targets_are_the_interpolant_and_its_slope(smooth):
+    """LoadingPath.target against scipy's PCHIP (smooth) or np.interp (linear), brute force."""
+    from scipy.interpolate import PchipInterpolator
+
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.5e-6, 2e-6, 40))
+    values = {"zz": rng.normal(size=t.size) * 1e-3, "xz": rng.normal(size=t.size) * 1e7}
+    path = LoadingPath(t, {"zz": ("strain", values["zz"]), "xz": ("stress", values["xz"])},
+                       smooth=smooth)
+    for s in rng.uniform(t[0], t[-1], 200):
+        g, g_dot = path.target(s)
+        for comp, v in values.items():
+            k = COMPONENTS.index(comp)
+            if smooth:
+                f = PchipInterpolator(t, v)
+                want, slope = f(s), f.derivative()(s)
+            else:
+                i = np.searchsorted(t, s, side="right") - 1
+                want, slope = np.interp(s, t, v), (v[i + 1] - v[i]) / (t[i + 1] - t[i])
+            assert g[k] == pytest.approx(want, rel=1e-12, abs=1e-12 * np.abs(v).max())
+            assert g_dot[k] == pytest.approx(slope, rel=1e-9, abs=1e-9 * np.abs(v).max() / 1e-6)
+        assert np.all(g[[0, 1, 3, 5]] == 0.0) and np.all(g_dot[[0, 1, 3, 5]] == 0.0)

@@ -46,3 +46,17 @@ def test_fixed_tc_option_gives_a_critical_event_with_burn_and_inert_reference(pa
     before = h["time [s]"] < ev["time_s"]
     assert h.loc[before, "reaction_fraction [-]"].max() < 1e-12
     assert h["reaction_fraction [-]"].iloc[-1] > 1e3 * h.loc[before, "reaction_fraction [-]"].max()
+
+
+def test_without_burn_the_event_is_the_same_and_nothing_is_rerun(params):
+    base = run_test(params, "uniaxial-stress", rate=1e3, strain=0.05, n_out=201, hotspots=True)
+    T = base.history["T_crack [K]"].to_numpy()
+    p = params.with_values({"criteria.use_fixed_Tc": True,
+                            "criteria.Tc_fixed": float(0.5 * (params.thermal.T0 + T.max()))})
+    full = run_test(p, "uniaxial-stress", rate=1e3, strain=0.05, n_out=201, hotspots=True)
+    lean = run_test(p, "uniaxial-stress", rate=1e3, strain=0.05, n_out=201, hotspots=True,
+                    burn=False)
+    assert lean.summary["hotspot_ignition"] == full.summary["hotspot_ignition"]
+    assert lean.inert is None and "burn_run" not in lean.summary["stats"]
+    # the history stays the unburnt one: the reactive run before the event, continued
+    np.testing.assert_array_equal(lean.history["pressure [Pa]"], base.history["pressure [Pa]"])
