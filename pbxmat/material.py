@@ -14,7 +14,7 @@ import numpy as np
 from pbxmat import crack_growth, dominant_crack, eos, gurson, porosity, thermal, viscoelastic
 from pbxmat.parameters import Parameters
 from pbxmat.state import STATE_LAYOUT, StateLayout
-from pbxmat.tensors import NORMAL, WEIGHTS, deviator, double_dot, principal, trace
+from pbxmat.tensors import NORMAL, WEIGHTS, deviator, double_dot, principal_values, trace
 
 #: f_star is kept below this share of 1/q1, where the Gurson surface shrinks to a point
 F_STAR_CAP = 0.9
@@ -144,7 +144,7 @@ class MaterialModel:
         D_p = pl["D_p"]
 
         # dominant crack and growth (MODEL.md 3)
-        values, _ = principal(sigma)
+        values = principal_values(sigma)
         crack = dominant_crack.crack_types(values[:, 0], values[:, 2], self.nu, p.crack.mu_s)
         K = crack_growth.stress_intensity(c, crack.g)
         # the crack-speed law sees the effective rate through a first-order lag (docs/model.md)
@@ -165,7 +165,8 @@ class MaterialModel:
         if self.reactive:
             lam_a_dot = thermal.arrhenius_rate(T_b, lam, p.reaction.Z, p.reaction.T_a)
             burn = np.where(burning, thermal.burn_rate(pres, lam, c, self.N_c, p.reaction.r0,
-                                                       p.reaction.n_b), 0.0)
+                                                       p.reaction.n_b), 0.0) \
+                if np.any(burning) else np.zeros(n)
         else:
             lam_a_dot = np.zeros(n)
             burn = np.zeros(n)

@@ -20,9 +20,8 @@ F_MIN_RATIO = 1.0e-3
 
 def lode_factor(s: np.ndarray, sigma_e: np.ndarray) -> np.ndarray:
     """omega = 1 - (27 J3 / (2 sigma_e^3))^2 in [0, 1] (1 in pure shear, 0 in axisymmetric)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xi = np.where(sigma_e > 0.0, 13.5 * third_invariant(s) / np.maximum(sigma_e, 1e-300) ** 3,
-                      1.0)
+    xi = np.divide(13.5 * third_invariant(s), sigma_e**3, out=np.ones_like(sigma_e),
+                   where=sigma_e > 0.0)
     return np.clip(1.0 - xi**2, 0.0, 1.0)
 
 
@@ -31,7 +30,7 @@ def porosity_rates(f_c: np.ndarray, f_star: np.ndarray, s: np.ndarray, sigma_e: 
     """(f_c_dot, f_sh_dot) [1/s] from the plastic strain rate D_p [1/s]."""
     f_c_dot = (1.0 - f_c) * trace(D_p)
     f_c_dot = np.where((f_c <= f_min) & (f_c_dot < 0.0), 0.0, f_c_dot)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        shear = np.where(sigma_e > 0.0, double_dot(s, D_p) / np.maximum(sigma_e, 1e-300), 0.0)
+    shear = np.divide(double_dot(s, D_p), sigma_e, out=np.zeros_like(sigma_e),
+                      where=sigma_e > 0.0)
     f_sh_dot = k_omega * f_star * lode_factor(s, sigma_e) * np.maximum(shear, 0.0)
     return f_c_dot, f_sh_dot

@@ -56,16 +56,6 @@ def third_invariant(s: np.ndarray) -> np.ndarray:
     return xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz)
 
 
-def principal(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Principal values in descending order (..., 3) and unit eigenvectors (..., 3, 3).
-
-    ``vectors[..., :, k]`` belongs to ``values[..., k]``.
-    """
-    w, v = np.linalg.eigh(to_matrix(sigma))
-    return w[..., ::-1], v[..., :, ::-1]
-
-
-def projection(vectors: np.ndarray, k: int) -> np.ndarray:
-    """Voigt tensor n_k (x) n_k of eigenvector k, so that d(sigma_k) = proj : d(sigma)."""
-    n = vectors[..., :, k]
-    return np.stack([n[..., i] * n[..., j] for i, j in _INDEX], axis=-1)
+def principal_values(sigma: np.ndarray) -> np.ndarray:
+    """Principal values of Voigt tensors in descending order, shape (..., 3)."""
+    return np.linalg.eigvalsh(to_matrix(sigma))[..., ::-1]

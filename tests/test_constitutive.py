@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from pbxmat import crack_growth, dominant_crack, eos, gurson, viscoelastic
 from pbxmat.parameters import load_parameters
-from pbxmat.tensors import deviator, principal, third_invariant, to_matrix, von_mises
+from pbxmat.tensors import deviator, principal_values, third_invariant, to_matrix, von_mises
 
 NU, MU = 0.3, 0.35
 
@@ -66,7 +66,7 @@ def test_closed_form_equals_brute_force_over_the_sphere_of_normals():
     rng = np.random.default_rng(7)
     for _ in range(40):
         sigma = rng.normal(0.0, 1e8, 6) - rng.uniform(0, 2e8) * np.array([1, 1, 1, 0, 0, 0])
-        vals, _ = principal(sigma[None])
+        vals = principal_values(sigma[None])
         crack = dominant_crack.crack_types(vals[:, 0], vals[:, 2], NU, MU)
         brute = brute_force_sphere(sigma, NU, MU)
         assert brute <= crack.g[0] * (1 + 1e-9) + 1e3

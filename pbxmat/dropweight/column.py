@@ -265,12 +265,15 @@ class _Tablet:
         self.solver = solver
         self.one_pass = one_pass
         self.y = model.initial_state(cells)
-        self.sigma = model.stress(self.y)
+        #: the state-only terms of the current state (``state_terms``): its stress, and the
+        #: start of the next step's rates
+        self.terms = model.state_terms(self.y)
+        self.sigma = self.terms["stress"]
         self.eps = model.strain(self.y)
         self.D = np.zeros((cells, 6))
         self.kR = kR
         self.substeps = 0
-        _, self.info = model.rates(self.y, self.D)
+        _, self.info = model.rates_at(self.terms, self.D)
 
     def _controls(self, pressing: Array) -> tuple[Array, Array]:
         """(a, b) of the mixed control: axial strain; radial spring on the sleeve or free."""
@@ -283,8 +286,8 @@ class _Tablet:
         return a, b
 
     def _advance_branch(self, y: Array, sigma: Array, eps: Array, D: Array, target: Array,
-                        dt: float, pressing: Array,
-                        prior: dict[str, Array] | None = None) -> tuple[Array, ...]:
+                        dt: float, pressing: Array, terms: dict[str, Array] | None = None,
+                        prior: dict[str, Array] | None = None) -> tuple[Any, ...]:
         a, b = self._controls(pressing)
         g_dot = (target - (a * sigma + b * eps)) / dt
         if prior is None:
@@ -293,40 +296,42 @@ class _Tablet:
             J = a[:, :, None] * self.model.tangent(prior) + b[:, :, None] * np.eye(6)[None]
             res = g_dot - (a * prior["stress_rate"] + b * D)
             D = D + np.linalg.solve(J, res[:, :, None])[:, :, 0]
-            ydot, info = self.model.rates(y, D)
+            ydot, info = self.model.rates_at(terms, D)
         y1 = y + dt * ydot
-        s1 = self.model.stress(y1)
+        terms1 = self.model.state_terms(y1)
+        s1 = terms1["stress"]
         e1 = self.model.strain(y1)
         work = dt * _ddot(0.5 * (sigma + s1), D)
         diss = dt * np.stack([info["W_ve"], info["W_p"], info["W_cr"]], axis=1)
-        return y1, s1, e1, D, work, diss, info
+        return y1, s1, e1, D, work, diss, info, terms1
 
     def _advance(self, y: Array, sigma: Array, eps: Array, D: Array, target: Array,
-                 dt: float) -> tuple[Array, ...]:
+                 dt: float) -> tuple[Any, ...]:
         """One material update by dt; the sleeve contact branch is chosen consistently.
 
         The branch guessed from the start (pressing if eps_rr > 0) is redone with the other
         branch in the cells where the end state contradicts it (p_w = k_sleeve max(u_r, 0) is a
         complementarity condition: a lagged choice pumps energy into the column).  In one-pass
         mode the full step takes one Newton step of the control law from the previous step's
-        stress rate and tangent and one material evaluation; what is left of the control
-        residual is removed by the next step's drift term (target - (a sigma + b eps)) / dt.
-        Redone branches and subcycles use the iterating solver.
+        stress rate and tangent and one evaluation of the strain-rate part of the rates, from
+        the state terms the previous step left; what is left of the control residual is
+        removed by the next step's drift term (target - (a sigma + b eps)) / dt.  Redone
+        branches and subcycles use the iterating solver.
+
+        Returns (y1, sigma1, eps1, D, work, diss, info, terms1), terms1 the state terms of y1.
         """
         pressing = eps[:, 0] > 0.0
-        prior = self.info if self.one_pass and y is self.y else None
-        out = list(self._advance_branch(y, sigma, eps, D, target, dt, pressing, prior))
+        if self.one_pass and y is self.y:
+            out = list(self._advance_branch(y, sigma, eps, D, target, dt, pressing, self.terms,
+                                            self.info))
+        else:
+            out = list(self._advance_branch(y, sigma, eps, D, target, dt, pressing))
         e1 = out[2]
         wrong = np.flatnonzero(np.where(pressing, e1[:, 0] < 0.0, e1[:, 0] > 0.0))
         if wrong.size:
             redo = self._advance_branch(y[wrong], sigma[wrong], eps[wrong], D[wrong],
                                         target[wrong], dt, ~pressing[wrong])
-            for whole, part in zip(out, redo, strict=True):
-                if isinstance(whole, dict):
-                    for key, value in part.items():
-                        whole[key][wrong] = value
-                else:
-                    whole[wrong] = part
+            out = [_merge_rows(whole, wrong, part) for whole, part in zip(out, redo, strict=True)]
         return tuple(out)
 
     def step(self, eps_zz_target: Array, dt: float, time: float) -> tuple[Array, Array]:
@@ -337,8 +342,8 @@ class _Tablet:
         """
         target = np.zeros_like(self.eps)
         target[:, 2] = eps_zz_target
-        y1, s1, e1, D, work, diss, info = self._advance(self.y, self.sigma, self.eps, self.D,
-                                                        target, dt)
+        y1, s1, e1, D, work, diss, info, terms = self._advance(self.y, self.sigma, self.eps,
+                                                               self.D, target, dt)
         n_sub = np.ceil(info["stiffness_rate"] * dt / 0.5).astype(int)
         stiff = np.flatnonzero(n_sub > 1)
         if stiff.size:
@@ -351,20 +356,31 @@ class _Tablet:
             d_sum = np.zeros((stiff.size, 3))
             for i in range(k):
                 sub_target[:, 2] = start + (i + 1) / k * (eps_zz_target[stiff] - start)
-                y, s, e, d, w_i, d_i, sub_info = self._advance(y, s, e, d, sub_target, dt / k)
+                y, s, e, d, w_i, d_i, sub_info, sub_terms = self._advance(y, s, e, d, sub_target,
+                                                                          dt / k)
                 w_sum += w_i
                 d_sum += d_i
-            y1[stiff], s1[stiff], e1[stiff], D[stiff] = y, s, e, d
-            work[stiff], diss[stiff] = w_sum, d_sum
-            for key, value in sub_info.items():
-                info[key][stiff] = value
+            y1, s1, e1, D, work, diss, info, terms = (
+                _merge_rows(whole, stiff, part) for whole, part in
+                zip((y1, s1, e1, D, work, diss, info, terms),
+                    (y, s, e, d, w_sum, d_sum, sub_info, sub_terms), strict=True))
         finite = np.all(np.isfinite(s1), axis=1) & np.all(np.isfinite(y1), axis=1)
         if not np.all(finite):
             raise SolverError("non-finite material state", time_s=time,
                               point=f"column cell {int(np.flatnonzero(~finite)[0])}",
                               variable="stress")
-        self.y, self.sigma, self.eps, self.D, self.info = y1, s1, e1, D, info
+        self.y, self.sigma, self.eps, self.D, self.info, self.terms = y1, s1, e1, D, info, terms
         return work, diss
+
+
+def _merge_rows(whole: Any, rows: Array, part: Any) -> Any:
+    """A copy of ``whole`` (an array, or a dict of arrays, row-indexed) with ``rows`` taken
+    from ``part`` (the same kind, one entry per row of ``rows``)."""
+    if isinstance(whole, dict):
+        return {key: _merge_rows(value, rows, part[key]) for key, value in whole.items()}
+    merged = np.array(whole, copy=True)
+    merged[rows] = part
+    return merged
 
 
 def _wall_friction_step(chain: _Chain, v: Array, bound: Array, trib: Array, dt: float,

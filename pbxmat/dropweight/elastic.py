@@ -1,7 +1,8 @@
 """Isotropic linear-elastic tablet: the material of the analytic checks (MODEL.md 9 "Checks").
 
 It follows the protocol of ``pbxmat.material.MaterialModel`` (``layout.size``,
-``initial_state``, ``stress``, ``strain``, ``rates``) so the column runs with either, and it
+``initial_state``, ``stress``, ``strain``, ``state_terms``, ``rates_at``, ``rates``,
+``tangent``) so the column runs with either, and it
 solves the mixed strain/stress control exactly (it is linear), with the signature of
 ``pbxmat.control.solve_strain_rate``.  State per cell: the small strain tensor in Voigt order
 xx yy zz yz xz xy (tensor shear components).
@@ -71,14 +72,19 @@ class ElasticTablet:
         """d(sigma_dot)/dD (n, 6, 6) [Pa]: the stiffness C for every cell."""
         return np.broadcast_to(self.C, (info["stress"].shape[0], 6, 6))
 
-    def rates(self, y: Array, D: Array) -> tuple[Array, dict[str, Array]]:
-        """State rate and the info arrays of the material protocol for strain rate D (n, 6) [1/s].
+    def state_terms(self, y: Array) -> dict[str, Array]:
+        """The terms of the state alone (protocol of ``MaterialModel.state_terms``): the stress."""
+        return {"stress": self.stress(y)}
+
+    def rates_at(self, terms: dict[str, Array], D: Array) -> tuple[Array, dict[str, Array]]:
+        """State rate and the info arrays of the material protocol for strain rate D (n, 6)
+        [1/s], from ``state_terms``.
 
         Dissipation densities are zero, ``Y_M`` is infinite (no friction cap), the crack fields
         are zero (no crack model), T_bulk stays at T0, and ``wave_modulus`` is K + 4 G / 3.
         """
-        n = y.shape[0]
-        sigma = self.stress(y)
+        sigma = terms["stress"]
+        n = sigma.shape[0]
         pressure = -sigma[:, :3].mean(axis=1)
         dev = sigma.copy()
         dev[:, :3] += pressure[:, None]
@@ -100,6 +106,10 @@ class ElasticTablet:
             "wave_modulus": np.full(n, self.K + 4.0 * self.G / 3.0),
         }
         return np.array(D, dtype=float), info
+
+    def rates(self, y: Array, D: Array) -> tuple[Array, dict[str, Array]]:
+        """``rates_at(state_terms(y), D)``."""
+        return self.rates_at(self.state_terms(y), D)
 
 
 def solve_elastic_control(model: ElasticTablet, y: Array, D_guess: Array, a: Array, b: Array,
