@@ -12,6 +12,7 @@ from pbxmat.errors import InputError
 from pbxmat.parameters import load_parameters
 
 V = 4.5
+MULTIRATE_TOL = 2e-3  # relative; set from the measured agreement (docs/dropweight.md)
 
 
 @pytest.fixture(scope="module")
@@ -138,9 +139,39 @@ def test_inelastic_ledger_closes(params):
     assert e["E_el_tablet"].min() > -0.01 * run.EK
 
 
+def test_multirate_update_is_exact_for_the_elastic_tablet(params):
+    """Linear material: the predictor's stress rate is exact, so updating the material every
+    fourth step changes nothing but round-off."""
+    every = _elastic(params, cells=12, duration=60e-6, material_every=1)
+    fourth = _elastic(params, cells=12, duration=60e-6, material_every=4)
+    assert fourth.material_updates < 0.3 * every.material_updates
+    for key in ("sigma_zz", "sigma_rr", "eps_zz"):
+        ref = every.cells[key]
+        np.testing.assert_allclose(fourth.cells[key], ref, rtol=0.0,
+                                   atol=1e-9 * np.abs(ref).max())
+
+
+def test_multirate_update_converges_to_the_per_step_update(params):
+    """PBX tablet, 24 cells, 100 us at 4.5 m/s: the material updated every 1, 2 and 4 steps.
+    The peak pressure, the peak hammer force and the plastic work agree to MULTIRATE_TOL
+    (measured: within 4.4e-4, 9.1e-4 and 1.2e-3), and the ledger still closes."""
+    runs = {k: simulate_column(params, V, cells=24, duration=100e-6, material_every=k)
+            for k in (1, 2, 4)}
+    ref = runs[1]
+    assert ref.material_updates == ref.steps
+    for k in (2, 4):
+        run = runs[k]
+        assert run.material_updates < 1.1 * run.steps / k + 10
+        for value in (lambda r: r.cells["pressure"].max(), lambda r: r.hammer["force"].max(),
+                      lambda r: r.energy["W_p"][-1]):
+            assert value(run) == pytest.approx(value(ref), rel=MULTIRATE_TOL)
+        assert np.max(np.abs(run.energy["residual"])) < 0.01 * run.EK
+
+
 @pytest.mark.parametrize("kw, field", [({"velocity": -1.0}, "velocity"),
                                        ({"cells": 2}, "cells"),
-                                       ({"duration": 0.0}, "duration")])
+                                       ({"duration": 0.0}, "duration"),
+                                       ({"material_every": 0}, "material_every")])
 def test_bad_settings_raise_input_error(params, kw, field):
     args = {"velocity": V, "cells": 40, "duration": 1e-6} | kw
     with pytest.raises(InputError, match=field):

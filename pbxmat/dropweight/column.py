@@ -18,7 +18,9 @@ positive downward (the impact direction); depth z is measured down from the tabl
   v_ref = 1 cm/s is far too stiff for an explicit update).
 - Time stepping: velocity Verlet with dt = cfl * min(cell transit time), the tablet's wave speed
   from the material's current ``wave_modulus`` (K_t + 4 G_eff / 3) and the steel bar speed.  The
-  material is subcycled where ``stiffness_rate * dt > 0.5``.
+  material is subcycled where ``stiffness_rate * dt > 0.5``, and updated once every
+  ``material_every`` steps (multirate: in between, the stress follows the exact affine stress
+  rate of the last updated state; docs/dropweight.md).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from pbxmat.dropweight.friction import face_friction_power, wall_shear_bound
 from pbxmat.dropweight.ledger import EnergyLedger
 from pbxmat.errors import InputError, SolverError
 from pbxmat.parameters import Parameters
+from pbxmat.tensors import deviator, von_mises
 
 Array = NDArray[np.float64]
 Solver = Callable[..., tuple[Array, Array, dict[str, Array]]]
@@ -68,6 +71,7 @@ class ColumnResult:
         hammer may leave the pillar briefly before, when the pillar's reflected wave returns
     steps : number of time steps
     substeps : number of extra material subcycles taken
+    material_updates : number of material updates (steps with ``material_every = 1``)
     pillar_cells : cells per pillar (0 for rigid pillars)
     apparatus : the Apparatus
     """
@@ -84,12 +88,18 @@ class ColumnResult:
     contact_time: float | None
     steps: int
     substeps: int
+    material_updates: int
     pillar_cells: int
     apparatus: Apparatus
 
 
 #: the largest impact velocity the column accepts [m/s] (drop-weight tests stay far below)
 MAX_VELOCITY = 50.0
+#: the largest stiffness_rate * dt [-] of one forward-Euler material update: cells beyond are
+#: subcycled, and a multirate macro step is no longer than this allows
+STIFFNESS_LIMIT = 0.5
+#: default steps per material update of the multirate tablet update (docs/dropweight.md)
+MATERIAL_EVERY = 4
 
 
 def _check(name: str, value: float, lo: float, hi: float, unit: str) -> None:
@@ -260,10 +270,17 @@ class _Tablet:
     """The tablet cells: material state and its mixed-control update."""
 
     def __init__(self, model: Any, solver: Solver, cells: int, kR: float,
-                 one_pass: bool) -> None:
+                 one_pass: bool, material_every: int) -> None:
         self.model = model
         self.solver = solver
         self.one_pass = one_pass
+        self.material_every = material_every
+        #: the open macro step of the multirate update (None: the next step starts one)
+        self.macro: _MacroStep | None = None
+        #: whether ``info`` belongs to the current state (after a macro step; a full step
+        #: leaves the rates of the state it started from)
+        self.info_current = False
+        self.material_updates = 0
         self.y = model.initial_state(cells)
         #: the state-only terms of the current state (``state_terms``): its stress, and the
         #: start of the next step's rates
@@ -342,9 +359,14 @@ class _Tablet:
         """
         target = np.zeros_like(self.eps)
         target[:, 2] = eps_zz_target
+        if self.macro is None and self.one_pass and self.material_every > 1:
+            self.macro = self._open_macro(dt)
+        if self.macro is not None:
+            return self._predict(target, dt, time)
+        self.material_updates += 1
         y1, s1, e1, D, work, diss, info, terms = self._advance(self.y, self.sigma, self.eps,
                                                                self.D, target, dt)
-        n_sub = np.ceil(info["stiffness_rate"] * dt / 0.5).astype(int)
+        n_sub = np.ceil(info["stiffness_rate"] * dt / STIFFNESS_LIMIT).astype(int)
         stiff = np.flatnonzero(n_sub > 1)
         if stiff.size:
             k = int(n_sub[stiff].max())
@@ -370,7 +392,110 @@ class _Tablet:
                               point=f"column cell {int(np.flatnonzero(~finite)[0])}",
                               variable="stress")
         self.y, self.sigma, self.eps, self.D, self.info, self.terms = y1, s1, e1, D, info, terms
+        self.info_current = False
         return work, diss
+
+    def _open_macro(self, dt: float) -> _MacroStep | None:
+        """A macro step of up to ``material_every`` steps from the current state, or None where
+        the fastest material rate allows only one (stiffness_rate * k dt <= STIFFNESS_LIMIT)."""
+        if not self.info_current:
+            _, self.info = self.model.rates_at(self.terms, self.D)
+            self.info_current = True
+        info = self.info
+        stiff = float(np.max(info["stiffness_rate"])) * dt
+        k = min(self.material_every, int(STIFFNESS_LIMIT / stiff) if stiff > 0.0 else
+                self.material_every)
+        if k < 2:
+            return None
+        T = self.model.tangent(info)
+        inverses = {}
+        for pressing in (True, False):
+            a, b = self._controls(np.full(self.eps.shape[0], pressing))
+            inverses[pressing] = np.linalg.inv(a[:, :, None] * T + b[:, :, None] * np.eye(6))
+        return _MacroStep(k, self.y, self.terms, self.eps, info, T,
+                          info["stress_rate"] - np.einsum("nij,nj->ni", T, self.D),
+                          inverses[True], inverses[False])
+
+    def _predict(self, target: Array, dt: float, time: float) -> tuple[Array, Array]:
+        """One step of the open macro step: the stress rate affine in D with the tangent and the
+        D-free rate of the macro step's start state (exact there), the control law solved with
+        it; the material state is updated when the macro step closes (``_close_macro``)."""
+        m = self.macro
+        pressing = self.eps[:, 0] > 0.0
+        D, s1, e1 = m.linear_step(self.sigma, self.eps, target, dt, pressing, self._controls)
+        wrong = np.flatnonzero(np.where(pressing, e1[:, 0] < 0.0, e1[:, 0] > 0.0))
+        if wrong.size:
+            flipped = pressing.copy()
+            flipped[wrong] = ~pressing[wrong]
+            D2, s2, e2 = m.linear_step(self.sigma, self.eps, target, dt, flipped, self._controls)
+            D[wrong], s1[wrong], e1[wrong] = D2[wrong], s2[wrong], e2[wrong]
+        if not np.all(np.isfinite(s1)):
+            raise SolverError("non-finite predicted stress", time_s=time,
+                              point=f"column cell {int(np.flatnonzero(~np.isfinite(s1))[0] // 6)}",
+                              variable="stress")
+        work = dt * _ddot(0.5 * (self.sigma + s1), D)
+        diss = dt * np.stack([m.info["W_ve"], m.info["W_p"], m.info["W_cr"]], axis=1)
+        self.sigma, self.eps, self.D = s1, e1, D
+        m.steps += 1
+        m.elapsed += dt
+        if m.steps >= m.k:
+            self._close_macro(time + dt)
+        return work, diss
+
+    def _close_macro(self, time: float) -> None:
+        """Update the material over the macro step: one forward-Euler step from its start state
+        with the mean strain rate of its steps (the sum of their steps with the state frozen,
+        the state rate being affine in D but for |D'|); stress and tangent from the new state."""
+        m = self.macro
+        D_mean = (self.eps - m.eps) / m.elapsed
+        ydot, _ = self.model.rates_at(m.terms, D_mean)
+        y1 = m.y + m.elapsed * ydot
+        bad = ~np.all(np.isfinite(y1), axis=1)
+        if np.any(bad):
+            raise SolverError("non-finite material state", time_s=time,
+                              point=f"column cell {int(np.flatnonzero(bad)[0])}",
+                              variable="state")
+        self.y = y1
+        self.terms = self.model.state_terms(y1)
+        self.sigma = self.terms["stress"]
+        self.eps = self.model.strain(y1)
+        _, self.info = self.model.rates_at(self.terms, self.D)
+        self.info_current = True
+        self.material_updates += 1
+        self.macro = None
+
+
+@dataclass
+class _MacroStep:
+    """An open macro step of the multirate tablet update (``simulate_column(material_every)``).
+
+    k steps [-] at most; the start state y, its state terms and strain eps; info, tangent T
+    (n, 6, 6) [Pa] and the D-free stress rate r0 = sigma_dot - T D (n, 6) [Pa/s] there; the
+    inverses of the control matrix a T + b I for the pressing and the free sleeve branch.
+    """
+
+    k: int
+    y: Array
+    terms: dict[str, Array]
+    eps: Array
+    info: dict[str, Array]
+    T: Array
+    r0: Array
+    inv_pressing: Array
+    inv_free: Array
+    steps: int = 0
+    elapsed: float = 0.0
+
+    def linear_step(self, sigma: Array, eps: Array, target: Array, dt: float, pressing: Array,
+                    controls: Callable[[Array], tuple[Array, Array]]) -> tuple[Array, Array, Array]:
+        """(D, sigma1, eps1) of one step to ``target`` with sigma_dot = r0 + T D: the control
+        a (sigma + dt sigma_dot) + b (eps + dt D) = target holds exactly."""
+        a, b = controls(pressing)
+        g_dot = (target - (a * sigma + b * eps)) / dt - a * self.r0
+        inv = np.where(pressing[:, None, None], self.inv_pressing, self.inv_free)
+        D = np.einsum("nij,nj->ni", inv, g_dot)
+        sigma_dot = self.r0 + np.einsum("nij,nj->ni", self.T, D)
+        return D, sigma + dt * sigma_dot, eps + dt * D
 
 
 def _merge_rows(whole: Any, rows: Array, part: Any) -> Any:
@@ -426,7 +551,8 @@ def _contact_end(times: list[float], force: list[float], releases: list[float]) 
 def simulate_column(params: Parameters, velocity: float, model: Any = None, *, cells: int = 40,
                     duration: float = 300e-6, rigid_pillars: bool = False, cfl: float = 0.8,
                     sample_interval: float = 0.05e-6, solver: Solver | None = None,
-                    pillar_cells: int | None = None, one_pass: bool = True) -> ColumnResult:
+                    pillar_cells: int | None = None, one_pass: bool = True,
+                    material_every: int = MATERIAL_EVERY) -> ColumnResult:
     """Run the drop-weight column from impact to ``duration`` (MODEL.md 9, ledger of section 10).
 
     Parameters
@@ -457,6 +583,12 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
         One material evaluation per step (a Newton step of the control law from the previous
         tangent, the residual corrected by the next step's drift term); False iterates the
         control law to convergence with ``solver`` every step (about twice the cost).
+    material_every : int
+        Multirate tablet update (with ``one_pass``), 1..64: the material state is updated once
+        every ``material_every`` steps (fewer where stiffness_rate * k dt would pass
+        STIFFNESS_LIMIT); in between, each step's stress follows the stress rate, exactly
+        affine in D, with the tangent of the macro step's start state.  1 updates the material
+        every step (docs/dropweight.md, "Multirate tablet update").
 
     Returns
     -------
@@ -475,6 +607,9 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     _check("sample_interval", sample_interval, 0.0, duration, "s")
     if not (isinstance(cells, (int, np.integer)) and 4 <= cells <= 2000):
         raise InputError(f"cells = {cells!r}: allowed 4 <= cells <= 2000 (integer)")
+    if not (isinstance(material_every, (int, np.integer)) and 1 <= material_every <= 64):
+        raise InputError(f"material_every = {material_every!r}: allowed 1 <= material_every <= 64 "
+                         "(integer)")
     app = Apparatus.from_params(params)
     if model is None:
         from pbxmat.material import MaterialModel
@@ -486,7 +621,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     fr = params.friction
     k_s = app.k_sleeve
     kR = k_s * app.R_tab
-    tablet = _Tablet(model, solver, cells, kR, one_pass)
+    tablet = _Tablet(model, solver, cells, kR, one_pass, int(material_every))
     h = app.H_tab / cells
     c_st = app.steel_bar_speed
     c_tab = math.sqrt(float(np.max(tablet.info["wave_modulus"])) / rho)
@@ -527,7 +662,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
         wt = w[tab]
         values = {"eps_zz": eps[:, 2], "eps_rr": eps[:, 0], "sigma_zz": sig[:, 2],
                   "sigma_rr": sig[:, 0], "pressure": 0.0 - sig[:, :3].mean(axis=1),
-                  "von_mises": info["von_mises"], "p_w": p_w, "Y_M": info["Y_M"],
+                  "von_mises": von_mises(deviator(sig)), "p_w": p_w, "Y_M": info["Y_M"],
                   "damage": info["damage"], "crack_radius": info["crack_radius"],
                   "T_bulk": info["T_bulk"], "z": z0_cells + 0.5 * (wt[1:] + wt[:-1]),
                   "v": v[tab], "w": wt, "tau_wall": tau_nodes}
@@ -586,4 +721,5 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
         hammer={k: np.array(x) for k, x in hammer.items()}, energy=ledger.arrays(),
         z0_cells=z0_cells, z0_nodes=z0_nodes, EK=EK, velocity=float(velocity),
         contact_time=_contact_end(times, hammer["force"], chain.releases[0]), steps=steps,
-        substeps=tablet.substeps, pillar_cells=n_p, apparatus=app)
+        substeps=tablet.substeps, material_updates=tablet.material_updates, pillar_cells=n_p,
+        apparatus=app)
