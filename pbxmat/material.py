@@ -193,7 +193,7 @@ class MaterialModel:
         stiff = np.maximum(self.r_n.max(), 3.0 * G_eff * pl["eps_p_dot"]
                            / (p.plasticity.C_JC * np.maximum(pl["Y_M"], 1.0)))
         return {
-            "ydot0": ydot0, "s_n": s_n, "x": x, "T_b": T_b, "lam_dot": lam_dot,
+            "ydot0": ydot0, "s_n": s_n, "lam_dot": lam_dot,
             "lam_a_dot": lam_a_dot, "dp_drho": eq.dp_drho, "dp_df": eq.dp_df,
             "stress": sigma, "pressure": pres, "von_mises": sigma_e,
             "deviator": s, "D_p": D_p, "Y_M": pl["Y_M"], "f_star": f_star,
@@ -209,7 +209,7 @@ class MaterialModel:
         }
 
     #: the working entries of ``state_terms`` that ``rates_at`` does not pass on in ``info``
-    _WORKING = ("ydot0", "s_n", "x", "T_b", "lam_dot", "lam_a_dot", "dp_drho", "dp_df")
+    _WORKING = ("ydot0", "s_n", "lam_dot", "lam_a_dot", "dp_drho", "dp_df")
 
     def rates_at(self, st: dict[str, np.ndarray],
                  D: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -242,7 +242,7 @@ class MaterialModel:
 
         # bulk temperature (MODEL.md 8)
         T_mech_dot = thermal.mechanical_heating(p.thermal.chi, st["W_p"], st["W_ve"], st["W_cr"],
-                                                p.eos.Gamma_s, rho, p.thermal.c_v, st["T_b"],
+                                                p.eos.Gamma_s, rho, p.thermal.c_v, st["T_bulk"],
                                                 tr_D, trace(D_p))
         T_dot = T_mech_dot + p.reaction.Q_r * st["lam_a_dot"] / p.thermal.c_v
 

@@ -277,9 +277,6 @@ class _Tablet:
         self.material_every = material_every
         #: the open macro step of the multirate update (None: the next step starts one)
         self.macro: _MacroStep | None = None
-        #: whether ``info`` belongs to the current state (after a macro step; a full step
-        #: leaves the rates of the state it started from)
-        self.info_current = False
         self.material_updates = 0
         self.y = model.initial_state(cells)
         #: the state-only terms of the current state (``state_terms``): its stress, and the
@@ -291,6 +288,9 @@ class _Tablet:
         self.kR = kR
         self.substeps = 0
         _, self.info = model.rates_at(self.terms, self.D)
+        #: whether ``info`` belongs to the current state (after a macro step; a full step
+        #: leaves the rates of the state it started from)
+        self.info_current = True
 
     def _controls(self, pressing: Array) -> tuple[Array, Array]:
         """(a, b) of the mixed control: axial strain; radial spring on the sleeve or free."""
