@@ -6,11 +6,12 @@ Each of the six components i obeys one linear control law
 
 strain control (a = 0, b = 1), stress control (a = 1, b = 0; a component left out is stress
 control with g = 0, i.e. traction-free) or spring control (a = 1, b = k, the elastic sleeve of
-the drop-weight column).  The stress rate is affine in D except through the crack-speed limit
-and the rate-dependent terms, so Newton's method with the frozen tangent of
-``MaterialModel.tangent`` converges in two or three evaluations.  The terms of the state alone
-(``MaterialModel.state_terms``: EOS, plastic flow, crack growth, porosity, reaction) are computed
-once per solve; each iteration costs only the strain-rate part (``MaterialModel.rates_at``).
+the drop-weight column).  The stress rate is affine in D (the crack-speed law sees the strain
+rate through a first-order lag, docs/model.md), so one Newton step with the exact tangent of
+``MaterialModel.tangent`` solves the control law to round-off and a second evaluation confirms
+it.  The terms of the state alone (``MaterialModel.state_terms``: EOS, plastic flow, crack
+growth, porosity, reaction) are computed once per solve; each evaluation costs only the
+strain-rate part (``MaterialModel.rates_at``).
 """
 
 from __future__ import annotations

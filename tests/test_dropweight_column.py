@@ -8,7 +8,7 @@ import pytest
 from pbxmat.dropweight.apparatus import Apparatus, confined_modulus
 from pbxmat.dropweight.column import simulate_column
 from pbxmat.dropweight.elastic import ElasticTablet, solve_elastic_control
-from pbxmat.errors import InputError
+from pbxmat.errors import InputError, SolverError
 from pbxmat.parameters import load_parameters
 
 V = 4.5
@@ -177,3 +177,19 @@ def test_bad_settings_raise_input_error(params, kw, field):
     with pytest.raises(InputError, match=field):
         simulate_column(params, args.pop("velocity"), ElasticTablet(params),
                         solver=solve_elastic_control, **args)
+
+
+@pytest.mark.parametrize("every", [1, 4])
+def test_a_non_finite_material_state_stops_with_time_cell_and_variable(params, every):
+    class Failing(ElasticTablet):
+        def state_terms(self, y):
+            terms = super().state_terms(y)
+            if np.abs(y).max() > 1e-4:
+                terms["stress"] = terms["stress"].copy()
+                terms["stress"][3] = np.nan
+            return terms
+
+    with pytest.raises(SolverError, match=r"column cell 3.*stress") as err:
+        simulate_column(params, V, Failing(params), solver=solve_elastic_control, cells=12,
+                        duration=60e-6, material_every=every)
+    assert 0.0 < err.value.time_s < 60e-6

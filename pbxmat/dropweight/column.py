@@ -344,7 +344,7 @@ class _Tablet:
         else:
             out = list(self._advance_branch(y, sigma, eps, D, target, dt, pressing))
         e1 = out[2]
-        wrong = np.flatnonzero(np.where(pressing, e1[:, 0] < 0.0, e1[:, 0] > 0.0))
+        wrong = _contradicted(pressing, e1)
         if wrong.size:
             redo = self._advance_branch(y[wrong], sigma[wrong], eps[wrong], D[wrong],
                                         target[wrong], dt, ~pressing[wrong])
@@ -386,11 +386,7 @@ class _Tablet:
                 _merge_rows(whole, stiff, part) for whole, part in
                 zip((y1, s1, e1, D, work, diss, info, terms),
                     (y, s, e, d, w_sum, d_sum, sub_info, sub_terms), strict=True))
-        finite = np.all(np.isfinite(s1), axis=1) & np.all(np.isfinite(y1), axis=1)
-        if not np.all(finite):
-            raise SolverError("non-finite material state", time_s=time,
-                              point=f"column cell {int(np.flatnonzero(~finite)[0])}",
-                              variable="stress")
+        _require_finite(time, "stress", s1, y1)
         self.y, self.sigma, self.eps, self.D, self.info, self.terms = y1, s1, e1, D, info, terms
         self.info_current = False
         return work, diss
@@ -423,16 +419,13 @@ class _Tablet:
         m = self.macro
         pressing = self.eps[:, 0] > 0.0
         D, s1, e1 = m.linear_step(self.sigma, self.eps, target, dt, pressing, self._controls)
-        wrong = np.flatnonzero(np.where(pressing, e1[:, 0] < 0.0, e1[:, 0] > 0.0))
+        wrong = _contradicted(pressing, e1)
         if wrong.size:
             flipped = pressing.copy()
             flipped[wrong] = ~pressing[wrong]
             D2, s2, e2 = m.linear_step(self.sigma, self.eps, target, dt, flipped, self._controls)
             D[wrong], s1[wrong], e1[wrong] = D2[wrong], s2[wrong], e2[wrong]
-        if not np.all(np.isfinite(s1)):
-            raise SolverError("non-finite predicted stress", time_s=time,
-                              point=f"column cell {int(np.flatnonzero(~np.isfinite(s1))[0] // 6)}",
-                              variable="stress")
+        _require_finite(time, "stress", s1)
         work = dt * _ddot(0.5 * (self.sigma + s1), D)
         diss = dt * np.stack([m.info["W_ve"], m.info["W_p"], m.info["W_cr"]], axis=1)
         self.sigma, self.eps, self.D = s1, e1, D
@@ -450,14 +443,10 @@ class _Tablet:
         D_mean = (self.eps - m.eps) / m.elapsed
         ydot, _ = self.model.rates_at(m.terms, D_mean)
         y1 = m.y + m.elapsed * ydot
-        bad = ~np.all(np.isfinite(y1), axis=1)
-        if np.any(bad):
-            raise SolverError("non-finite material state", time_s=time,
-                              point=f"column cell {int(np.flatnonzero(bad)[0])}",
-                              variable="state")
         self.y = y1
         self.terms = self.model.state_terms(y1)
         self.sigma = self.terms["stress"]
+        _require_finite(time, "stress", self.sigma, y1)
         self.eps = self.model.strain(y1)
         _, self.info = self.model.rates_at(self.terms, self.D)
         self.info_current = True
@@ -496,6 +485,24 @@ class _MacroStep:
         D = np.einsum("nij,nj->ni", inv, g_dot)
         sigma_dot = self.r0 + np.einsum("nij,nj->ni", self.T, D)
         return D, sigma + dt * sigma_dot, eps + dt * D
+
+
+def _contradicted(pressing: Array, eps1: Array) -> Array:
+    """Cells whose end strain contradicts the sleeve branch they were stepped with (pressing
+    needs eps_rr >= 0, free eps_rr <= 0)."""
+    return np.flatnonzero(np.where(pressing, eps1[:, 0] < 0.0, eps1[:, 0] > 0.0))
+
+
+def _require_finite(time: float, variable: str, *arrays: Array) -> None:
+    """SolverError naming the time [s], the first column cell and the variable where any of the
+    (n, ...) ``arrays`` is not finite."""
+    finite = np.ones(arrays[0].shape[0], dtype=bool)
+    for values in arrays:
+        finite &= np.all(np.isfinite(values.reshape(values.shape[0], -1)), axis=1)
+    if not np.all(finite):
+        raise SolverError(f"non-finite {variable}", time_s=time,
+                          point=f"column cell {int(np.flatnonzero(~finite)[0])}",
+                          variable=variable)
 
 
 def _merge_rows(whole: Any, rows: Array, part: Any) -> Any:
