@@ -408,7 +408,7 @@ class _Tablet:
         for pressing in (True, False):
             a, b = self._controls(np.full(self.eps.shape[0], pressing))
             inverses[pressing] = np.linalg.inv(a[:, :, None] * T + b[:, :, None] * np.eye(6))
-        return _MacroStep(k, self.y, self.terms, self.eps, info, T,
+        return _MacroStep(k, self.y, self.terms, self.eps, T,
                           info["stress_rate"] - np.einsum("nij,nj->ni", T, self.D),
                           inverses[True], inverses[False])
 
@@ -427,7 +427,8 @@ class _Tablet:
             D[wrong], s1[wrong], e1[wrong] = D2[wrong], s2[wrong], e2[wrong]
         _require_finite(time, "stress", s1)
         work = dt * _ddot(0.5 * (self.sigma + s1), D)
-        diss = dt * np.stack([m.info["W_ve"], m.info["W_p"], m.info["W_cr"]], axis=1)
+        info = self.info  # the rates of the macro step's start state, frozen until it closes
+        diss = dt * np.stack([info["W_ve"], info["W_p"], info["W_cr"]], axis=1)
         self.sigma, self.eps, self.D = s1, e1, D
         m.steps += 1
         m.elapsed += dt
@@ -458,7 +459,7 @@ class _Tablet:
 class _MacroStep:
     """An open macro step of the multirate tablet update (``simulate_column(material_every)``).
 
-    k steps [-] at most; the start state y, its state terms and strain eps; info, tangent T
+    k steps [-] at most; the start state y, its state terms and strain eps; the tangent T
     (n, 6, 6) [Pa] and the D-free stress rate r0 = sigma_dot - T D (n, 6) [Pa/s] there; the
     inverses of the control matrix a T + b I for the pressing and the free sleeve branch.
     """
@@ -467,7 +468,6 @@ class _MacroStep:
     y: Array
     terms: dict[str, Array]
     eps: Array
-    info: dict[str, Array]
     T: Array
     r0: Array
     inv_pressing: Array
