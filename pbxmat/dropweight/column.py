@@ -71,7 +71,8 @@ class ColumnResult:
         hammer may leave the pillar briefly before, when the pillar's reflected wave returns
     steps : number of time steps
     substeps : number of extra material subcycles taken
-    material_updates : number of material updates (steps with ``material_every = 1``)
+    material_updates : number of material-state updates (as many as steps with
+        ``material_every = 1``; about steps / material_every otherwise)
     pillar_cells : cells per pillar (0 for rigid pillars)
     apparatus : the Apparatus
     """
