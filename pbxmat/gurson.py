@@ -64,10 +64,12 @@ def flow_stress(sigma_e: np.ndarray, p: np.ndarray, f: np.ndarray, q1: float, q2
     Y = np.maximum(lo_dev, lo_vol)
     zero = Y <= 0.0
     Y = np.where(zero, 1.0, Y)
+    two_q1_f = 2.0 * q1 * f
+    minus_two_se2 = -2.0 * sigma_e**2
     for _ in range(iterations):
         u = np.minimum(a / Y, 700.0)  # cosh(700) is finite; beyond, Phi > 0 by far anyway
-        phi = (sigma_e / Y) ** 2 + 2.0 * q1 * f * np.cosh(u) - rhs
-        dphi = -2.0 * sigma_e**2 / Y**3 - 2.0 * q1 * f * np.sinh(u) * u / Y
+        phi = (sigma_e / Y) ** 2 + two_q1_f * np.cosh(u) - rhs
+        dphi = minus_two_se2 / Y**3 - two_q1_f * np.sinh(u) * u / Y
         step = -phi / np.where(dphi < 0.0, dphi, -1.0)
         Y = Y + np.maximum(step, 0.0)
         if np.all(np.abs(step) <= 1e-13 * Y):
@@ -76,10 +78,11 @@ def flow_stress(sigma_e: np.ndarray, p: np.ndarray, f: np.ndarray, q1: float, q2
 
 
 def flow_direction(s: np.ndarray, p: np.ndarray, Y: np.ndarray, f: np.ndarray, q1: float,
-                   q2: float) -> np.ndarray:
-    """dPhi/dsigma = 3 s / Y^2 - (q1 q2 f / Y) sinh(3 q2 p / (2 Y)) I [1/Pa], shape (n, 6)."""
+                   q2: float) -> tuple[np.ndarray, np.ndarray]:
+    """dPhi/dsigma = 3 s / Y^2 - v I [1/Pa], shape (n, 6), and its volumetric factor
+    v = (q1 q2 f / Y) sinh(3 q2 p / (2 Y)) [1/Pa], shape (n,)."""
     vol = (q1 * q2 * f / Y) * np.sinh(1.5 * q2 * p / Y)
-    return 3.0 * s / (Y**2)[:, None] - vol[:, None] * NORMAL
+    return 3.0 * s / (Y**2)[:, None] - vol[:, None] * NORMAL, vol
 
 
 def plastic_strain_rate(Y_flow: np.ndarray, Y_s: np.ndarray, C_JC: float,
@@ -115,8 +118,7 @@ def plastic_flow(s: np.ndarray, p: np.ndarray, sigma_e: np.ndarray, f: np.ndarra
     eps_p_dot = plastic_strain_rate(Y_flow, Y_s, pp.C_JC, pp.eps_dot0)
     flowing = eps_p_dot > 0.0
     Y_safe = np.where(flowing, Y_flow, Y_s)
-    n_dir = flow_direction(s, p, Y_safe, f, pp.q1, pp.q2)
-    vol = (pp.q1 * pp.q2 * f / Y_safe) * np.sinh(1.5 * pp.q2 * p / Y_safe)
+    n_dir, vol = flow_direction(s, p, Y_safe, f, pp.q1, pp.q2)
     sigma_n_dir = 2.0 * sigma_e**2 / Y_safe**2 + 3.0 * p * vol  # sigma : dPhi/dsigma >= 0
     power = np.where(flowing, (1.0 - f) * Y_flow * eps_p_dot, 0.0)
     dgamma = power / np.where(flowing, sigma_n_dir, 1.0)

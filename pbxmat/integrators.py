@@ -32,7 +32,7 @@ import sksundae as sun
 
 from pbxmat.control import solve_strain_rate
 from pbxmat.errors import InputError, SolverError
-from pbxmat.loading import LoadingPath
+from pbxmat.loading import LoadingPath, PathBatch
 from pbxmat.material import MaterialModel
 
 DEFAULT_RTOL = 1e-6
@@ -65,7 +65,7 @@ class _BatchRHS:
     def __init__(self, model: MaterialModel, paths: list[LoadingPath], burning: np.ndarray,
                  drift_time: float, typical: np.ndarray) -> None:
         self.model = model
-        self.paths = paths
+        self.paths = PathBatch(paths)
         self.n = len(paths)
         self.size = model.layout.size
         coeff = [p.coefficients() for p in paths]
@@ -85,11 +85,9 @@ class _BatchRHS:
         """Imposed values and rates (n * rep, 6) for the states Y (n * rep, size), each point's
         row repeated rep times; traction rows are scaled by 1 - d_cr of their state (the rate
         term -d_cr_dot g is left to the Baumgarte relaxation)."""
-        g = np.empty((self.n, 6))
-        g_dot = np.empty((self.n, 6))
-        for i, path in enumerate(self.paths):
-            g[i], g_dot[i] = path.target(t)
-        g, g_dot = np.repeat(g, rep, axis=0), np.repeat(g_dot, rep, axis=0)
+        g, g_dot = self.paths.target(t)
+        if rep > 1:
+            g, g_dot = np.repeat(g, rep, axis=0), np.repeat(g_dot, rep, axis=0)
         if self.traction.any():
             rows = np.repeat(self.traction, rep, axis=0)
             share = 1.0 - self.model.damage(Y)[:, None]

@@ -110,13 +110,8 @@ class LoadingPath:
 
     def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Imposed values g(t) and rates g_dot(t), (6,) each (zeros for free components)."""
-        i = min(max(bisect.bisect_right(self._knots, t) - 1, 0), len(self._knots) - 2)
-        coef = self._coef[:, i]
-        h = t - self._knots[i]
-        value, rate = coef[0], np.zeros_like(coef[0])
-        for c in coef[1:]:  # Horner, with the derivative alongside
-            rate = rate * h + value
-            value = value * h + c
+        i = _interval(self._knots, t)
+        value, rate = _horner(self._coef[:, i], t - self._knots[i])
         g = np.zeros(6)
         g_dot = np.zeros(6)
         g[self._rows] = value
@@ -169,6 +164,59 @@ class LoadingPath:
             return cls(time, controls)
         except InputError as exc:
             raise InputError(f"{file.name}: {exc}") from None
+
+
+def _interval(knots: list[float], t: float) -> int:
+    """Index of the interval of ``knots`` holding t (the end intervals extended)."""
+    return min(max(bisect.bisect_right(knots, t) - 1, 0), len(knots) - 2)
+
+
+def _horner(coef: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Value and derivative at offset h of the polynomials with coefficients ``coef``
+    (highest power first along axis 0), by Horner's scheme with the derivative alongside."""
+    value, rate = coef[0], np.zeros_like(coef[0])
+    for c in coef[1:]:
+        rate = rate * h + value
+        value = value * h + c
+    return value, rate
+
+
+class PathBatch:
+    """Several loading paths evaluated together: ``target(t)`` gives (n, 6) arrays.
+
+    Paths on the same times with the same interpolant share one Horner evaluation of their
+    stacked coefficients (the drop-weight points: seven paths on one grid), so a batch costs
+    about as much as one path; each distinct grid is one such group.  Row i of the result is
+    ``paths[i].target(t)``, bit for bit.
+    """
+
+    def __init__(self, paths: list[LoadingPath]) -> None:
+        self.n = len(paths)
+        keys: dict[tuple[bytes, int], list[int]] = {}
+        for i, path in enumerate(paths):
+            keys.setdefault((path.time.tobytes(), path._coef.shape[0]), []).append(i)
+        #: per group: its knots, its path indices and the coefficients (order + 1, N - 1, m, 6)
+        #: of all six components (zero where a path leaves a component free)
+        self._groups: list[tuple[list[float], np.ndarray, np.ndarray]] = []
+        for members in keys.values():
+            first = paths[members[0]]
+            coef = np.zeros((*first._coef.shape[:2], len(members), 6))
+            for j, i in enumerate(members):
+                coef[:, :, j, paths[i]._rows] = paths[i]._coef
+            self._groups.append((first._knots, np.array(members), coef))
+
+    def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Imposed values g(t) and rates g_dot(t) of every path, (n, 6) each."""
+        if len(self._groups) == 1:
+            knots, _, coef = self._groups[0]
+            i = _interval(knots, t)
+            return _horner(coef[:, i], t - knots[i])
+        g = np.empty((self.n, 6))
+        g_dot = np.empty((self.n, 6))
+        for knots, members, coef in self._groups:
+            i = _interval(knots, t)
+            g[members], g_dot[members] = _horner(coef[:, i], t - knots[i])
+        return g, g_dot
 
 
 def ready_made(test: str, rate: float, strain: float) -> LoadingPath:

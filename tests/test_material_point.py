@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pbxmat.driver import run_point, run_test
-from pbxmat.loading import LoadingPath
+from pbxmat.loading import LoadingPath, PathBatch
 from pbxmat.parameters import load_parameters
 from pbxmat.tensors import COMPONENTS, from_matrix, to_matrix
 
@@ -365,3 +365,23 @@ def test_path_targets_are_the_interpolant_and_its_slope(smooth):
             assert g[k] == pytest.approx(want, rel=1e-12, abs=1e-12 * np.abs(v).max())
             assert g_dot[k] == pytest.approx(slope, rel=1e-9, abs=1e-9 * np.abs(v).max() / 1e-6)
         assert np.all(g[[0, 1, 3, 5]] == 0.0) and np.all(g_dot[[0, 1, 3, 5]] == 0.0)
+
+
+def test_path_batch_rows_are_the_paths_targets_bit_for_bit():
+    """PathBatch: one Horner evaluation per grid, row i equal to paths[i].target exactly; two
+    smooth paths on one grid, one on another grid and a linear one make three groups."""
+    rng = np.random.default_rng(5)
+    t = np.cumsum(rng.uniform(0.5e-6, 2e-6, 30))
+    t2 = np.cumsum(rng.uniform(0.5e-6, 2e-6, 30))
+    paths = [LoadingPath(t, {"zz": ("strain", rng.normal(size=t.size) * 1e-3),
+                             "xx": ("stress", rng.normal(size=t.size) * 1e8)}, smooth=True),
+             LoadingPath(t2, {"xz": ("traction", rng.normal(size=t.size) * 1e7)}, smooth=True),
+             LoadingPath(t, {"zz": ("strain", rng.normal(size=t.size) * 1e-3)}, smooth=True),
+             LoadingPath(t, {"yy": ("stress", rng.normal(size=t.size) * 1e8)})]
+    batch = PathBatch(paths)
+    assert len(batch._groups) == 3
+    for s in np.append(rng.uniform(min(t[0], t2[0]), max(t[-1], t2[-1]), 100), [t[0], t[5]]):
+        g, g_dot = batch.target(s)
+        for i, path in enumerate(paths):
+            want, want_dot = path.target(s)
+            assert np.array_equal(g[i], want) and np.array_equal(g_dot[i], want_dot)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -46,6 +46,8 @@ BASE = -1
 CELL_FIELDS = ("eps_zz", "eps_rr", "sigma_zz", "sigma_rr", "pressure", "von_mises", "p_w", "Y_M",
                "damage", "crack_radius", "T_bulk", "z")
 NODE_FIELDS = ("v", "w", "tau_wall")
+#: the cell fields sampled from the material's info
+INFO_FIELDS = ("Y_M", "damage", "crack_radius", "T_bulk")
 
 
 @dataclass
@@ -144,7 +146,14 @@ class _Chain:
         m[self.t0:self.t0 + cells] += 0.5 * m_t
         m[self.t0 + 1:self.t0 + cells + 1] += 0.5 * m_t
         self.m = m
+        #: the masses as Python floats, for the scalar contact logic
+        self.m_list: list[float] = m.tolist()
         self.cells = cells
+        #: (upper, lower) node slices of the pillar elements and the tablet cells
+        self.pillar_elements = [(slice(s, s + pillar_cells), slice(s + 1, s + pillar_cells + 1))
+                                for s in self.pillars]
+        self.tablet_upper = slice(self.t0, self.t0 + cells)
+        self.tablet_lower = slice(self.t0 + 1, self.t0 + cells + 1)
         tb = self.t0 + cells
         if pillar_cells:
             up, lo = self.pillars
@@ -159,36 +168,36 @@ class _Chain:
     def forces(self, w: Array, sigma_zz: Array) -> Array:
         """Nodal forces [N] (downward positive) from pillar strains and tablet stresses."""
         f = np.zeros_like(w)
-        for s in self.pillars:
-            e = slice(s, s + self.n_p)
-            sA = self.k_p * (w[s + 1:s + self.n_p + 1] - w[e])
-            f[e] += sA
-            f[s + 1:s + self.n_p + 1] -= sA
-        t0, n = self.t0, self.cells
+        for upper, lower in self.pillar_elements:
+            sA = self.k_p * (w[lower] - w[upper])
+            f[upper] += sA
+            f[lower] -= sA
         sA = sigma_zz * self.A
-        f[t0:t0 + n] += sA
-        f[t0 + 1:t0 + n + 1] -= sA
+        f[self.tablet_upper] += sA
+        f[self.tablet_lower] -= sA
         return f
 
-    def accelerations(self, f: Array, w: Array, time: float) -> tuple[Array, Array]:
+    def accelerations(self, f: Array, w: Array, time: float) -> tuple[Array, list[float]]:
         """Accelerations [m/s^2] with the contact constraints, and the contact forces [N].
 
         A pair in contact moves together; it is released when the force it needs turns tensile.
         """
         a = f / self.m
-        lam = np.zeros(len(self.pairs))
-        m = self.m
+        lam = [0.0] * len(self.pairs)
+        m = self.m_list
         for k, (i, j) in enumerate(self.pairs):
             if not self.contact[k]:
                 continue
+            f_i = float(f[i])
             if j == BASE:
-                force = f[i]
+                force = f_i
                 if force >= 0.0:
                     a[i] = 0.0
             else:
-                force = (m[j] * f[i] - m[i] * f[j]) / (m[i] + m[j])
+                f_j = float(f[j])
+                force = (m[j] * f_i - m[i] * f_j) / (m[i] + m[j])
                 if force >= 0.0:
-                    a[i] = a[j] = (f[i] + f[j]) / (m[i] + m[j])
+                    a[i] = a[j] = (f_i + f_j) / (m[i] + m[j])
             if force >= 0.0:
                 lam[k] = force
             else:
@@ -242,8 +251,8 @@ class _Chain:
     def pillar_energy(self, w: Array) -> float:
         """Elastic energy of both pillars [J]."""
         energy = 0.0
-        for s in self.pillars:
-            dw = w[s + 1:s + self.n_p + 1] - w[s:s + self.n_p]
+        for upper, lower in self.pillar_elements:
+            dw = w[lower] - w[upper]
             energy += 0.5 * self.k_p * float(dw @ dw)
         return energy
 
@@ -256,12 +265,14 @@ def _implicit_friction(v_star: Array, c: Array, v_ref: float) -> Array:
     max(V / (1 + c / v_ref), V - c) has g <= 0.
     """
     V = np.abs(v_star)
-    x = np.maximum(V / (1.0 + c / v_ref), V - c)
+    c_ref = c / v_ref
+    x = np.maximum(V / (1.0 + c_ref), V - c)
+    tol = 1e-10 * v_ref
     for _ in range(60):
         th = np.tanh(x / v_ref)
-        step = (V - x - c * th) / (1.0 + c / v_ref * (1.0 - th * th))
-        x = x + step
-        if np.all(np.abs(step) <= 1e-10 * v_ref + 1e-12 * x):
+        step = (V - x - c * th) / (1.0 + c_ref * (1.0 - th * th))
+        x += step
+        if (np.abs(step) <= tol + 1e-12 * x).all():
             return np.sign(v_star) * np.minimum(x, V)
     raise SolverError("implicit wall-friction update did not converge", point="column",
                       variable="node velocity")
@@ -320,7 +331,7 @@ class _Tablet:
         s1 = terms1["stress"]
         e1 = self.model.strain(y1)
         work = dt * _ddot(0.5 * (sigma + s1), D)
-        diss = dt * np.stack([info["W_ve"], info["W_p"], info["W_cr"]], axis=1)
+        diss = dt * _dissipation_rates(info)
         return y1, s1, e1, D, work, diss, info, terms1
 
     def _advance(self, y: Array, sigma: Array, eps: Array, D: Array, target: Array,
@@ -405,13 +416,9 @@ class _Tablet:
         if k < 2:
             return None
         T = self.model.tangent(info)
-        inverses = {}
-        for pressing in (True, False):
-            a, b = self._controls(np.full(self.eps.shape[0], pressing))
-            inverses[pressing] = np.linalg.inv(a[:, :, None] * T + b[:, :, None] * np.eye(6))
         return _MacroStep(k, self.y, self.terms, self.eps, T,
                           info["stress_rate"] - np.einsum("nij,nj->ni", T, self.D),
-                          inverses[True], inverses[False])
+                          _dissipation_rates(info), self._controls)
 
     def _predict(self, target: Array, dt: float, time: float) -> tuple[Array, Array]:
         """One step of the open macro step: the stress rate affine in D with the tangent and the
@@ -419,17 +426,16 @@ class _Tablet:
         it; the material state is updated when the macro step closes (``_close_macro``)."""
         m = self.macro
         pressing = self.eps[:, 0] > 0.0
-        D, s1, e1 = m.linear_step(self.sigma, self.eps, target, dt, pressing, self._controls)
+        D, s1, e1 = m.linear_step(self.sigma, self.eps, target, dt, pressing)
         wrong = _contradicted(pressing, e1)
         if wrong.size:
             flipped = pressing.copy()
             flipped[wrong] = ~pressing[wrong]
-            D2, s2, e2 = m.linear_step(self.sigma, self.eps, target, dt, flipped, self._controls)
+            D2, s2, e2 = m.linear_step(self.sigma, self.eps, target, dt, flipped)
             D[wrong], s1[wrong], e1[wrong] = D2[wrong], s2[wrong], e2[wrong]
         _require_finite(time, "stress", s1)
         work = dt * _ddot(0.5 * (self.sigma + s1), D)
-        info = self.info  # the rates of the macro step's start state, frozen until it closes
-        diss = dt * np.stack([info["W_ve"], info["W_p"], info["W_cr"]], axis=1)
+        diss = dt * m.diss_rates  # the start state's rates: self.info is frozen until it closes
         self.sigma, self.eps, self.D = s1, e1, D
         m.steps += 1
         m.elapsed += dt
@@ -462,7 +468,9 @@ class _MacroStep:
 
     k steps [-] at most; the start state y, its state terms and strain eps; the tangent T
     (n, 6, 6) [Pa] and the D-free stress rate r0 = sigma_dot - T D (n, 6) [Pa/s] there; the
-    inverses of the control matrix a T + b I for the pressing and the free sleeve branch.
+    start state's dissipation rates (n, 3) [W/m^3] (``_dissipation_rates``); the control
+    arrays (a, b) of a sleeve pattern (``_Tablet._controls``).  The inverse of the control
+    matrix a T + b I is computed per cell and sleeve branch when a step first needs it.
     """
 
     k: int
@@ -471,21 +479,54 @@ class _MacroStep:
     eps: Array
     T: Array
     r0: Array
-    inv_pressing: Array
-    inv_free: Array
+    diss_rates: Array
+    controls: Callable[[Array], tuple[Array, Array]]
     steps: int = 0
     elapsed: float = 0.0
+    #: the inverses of a T + b I per cell for the free [0] and the pressing [1] sleeve branch,
+    #: and which of them are computed
+    _inverses: Array = field(init=False, repr=False)
+    _inverted: Array = field(init=False, repr=False)
+    #: the sleeve pattern of the last ``linear_step`` and its (a, b, a r0, inverses)
+    _pattern: bytes = field(default=b"", init=False, repr=False)
+    _branch: tuple[Array, ...] = field(default=(), init=False, repr=False)
 
-    def linear_step(self, sigma: Array, eps: Array, target: Array, dt: float, pressing: Array,
-                    controls: Callable[[Array], tuple[Array, Array]]) -> tuple[Array, Array, Array]:
+    def __post_init__(self) -> None:
+        n = self.T.shape[0]
+        self._inverses = np.zeros((2, n, 6, 6))
+        self._inverted = np.zeros((2, n), dtype=bool)
+
+    def _control_inverses(self, pressing: Array) -> Array:
+        """(a T + b I)^-1 (n, 6, 6) of the sleeve pattern ``pressing``, each cell's branch
+        inverted once in the macro step."""
+        for branch, cells in ((1, pressing), (0, ~pressing)):
+            new = cells & ~self._inverted[branch]
+            if new.any():
+                a, b = self.controls(np.full(np.count_nonzero(new), bool(branch)))
+                self._inverses[branch, new] = np.linalg.inv(a[:, :, None] * self.T[new]
+                                                             + b[:, :, None] * np.eye(6))
+                self._inverted[branch] |= new
+        return np.where(pressing[:, None, None], self._inverses[1], self._inverses[0])
+
+    def linear_step(self, sigma: Array, eps: Array, target: Array, dt: float,
+                    pressing: Array) -> tuple[Array, Array, Array]:
         """(D, sigma1, eps1) of one step to ``target`` with sigma_dot = r0 + T D: the control
         a (sigma + dt sigma_dot) + b (eps + dt D) = target holds exactly."""
-        a, b = controls(pressing)
-        g_dot = (target - (a * sigma + b * eps)) / dt - a * self.r0
-        inv = np.where(pressing[:, None, None], self.inv_pressing, self.inv_free)
+        pattern = pressing.tobytes()
+        if pattern != self._pattern:  # the sleeve branches rarely change within a macro step
+            a, b = self.controls(pressing)
+            self._pattern = pattern
+            self._branch = (a, b, a * self.r0, self._control_inverses(pressing))
+        a, b, a_r0, inv = self._branch
+        g_dot = (target - (a * sigma + b * eps)) / dt - a_r0
         D = np.einsum("nij,nj->ni", inv, g_dot)
         sigma_dot = self.r0 + np.einsum("nij,nj->ni", self.T, D)
         return D, sigma + dt * sigma_dot, eps + dt * D
+
+
+def _dissipation_rates(info: dict[str, Array]) -> Array:
+    """The (W_ve, W_p, W_cr) dissipation rates of ``info`` per cell, (n, 3) [W/m^3]."""
+    return np.stack([info["W_ve"], info["W_p"], info["W_cr"]], axis=1)
 
 
 def _contradicted(pressing: Array, eps1: Array) -> Array:
@@ -497,6 +538,8 @@ def _contradicted(pressing: Array, eps1: Array) -> Array:
 def _require_finite(time: float, variable: str, *arrays: Array) -> None:
     """SolverError naming the time [s], the first column cell and the variable where any of the
     (n, ...) ``arrays`` is not finite."""
+    if all(math.isfinite(values.sum()) for values in arrays):
+        return  # a finite sum has finite terms (an overflowing one takes the full check)
     finite = np.ones(arrays[0].shape[0], dtype=bool)
     for values in arrays:
         finite &= np.all(np.isfinite(values.reshape(values.shape[0], -1)), axis=1)
@@ -516,37 +559,83 @@ def _merge_rows(whole: Any, rows: Array, part: Any) -> Any:
     return merged
 
 
-def _wall_friction_step(chain: _Chain, v: Array, bound: Array, trib: Array, dt: float,
-                        v_ref: float) -> tuple[float, Array]:
-    """Apply the sleeve's friction to the tablet nodes over dt, implicitly (MODEL.md 9).
+class _WallFriction:
+    """The sleeve's friction on the tablet nodes, applied implicitly after each step (MODEL.md 9).
 
-    ``bound`` is min(mu_wall p_w, m_f Y_M / sqrt 3) per cell [Pa]; a node's bound is the mean of
-    its cells' and acts on its tributary side area ``trib`` [m^2].  A node merged with a pillar
-    or the hammer moves with it (the pair's mass); a node on the base does not slide.  Updates
-    v in place; returns the kinetic energy removed [J] and the signed wall shear per node [Pa].
+    ``trib`` is the tributary side area of each tablet node [m^2], ``v_ref`` the tanh
+    regularisation speed [m/s].
     """
-    cells = chain.cells
-    tab = slice(chain.t0, chain.t0 + cells + 1)
-    tau_bound = np.empty(cells + 1)
-    tau_bound[1:-1] = 0.5 * (bound[1:] + bound[:-1])
-    tau_bound[[0, -1]] = bound[[0, -1]]
-    m_eff = chain.m[tab].copy()
-    ends = tuple(zip((0, cells), chain.partner_of_tablet_ends(), strict=True))
-    free = np.ones(cells + 1, dtype=bool)
-    for end, partner in ends:
-        if partner == BASE:
-            free[end] = False
-        elif partner is not None:
-            m_eff[end] += chain.m[partner]
-    v_star = v[tab].copy()
-    v_new = v_star.copy()
-    v_new[free] = _implicit_friction(v_star[free], dt * tau_bound[free] * trib[free]
-                                     / m_eff[free], v_ref)
-    v[tab] = v_new
-    for end, partner in ends:
-        if partner is not None and partner != BASE:
+
+    def __init__(self, chain: _Chain, trib: Array, v_ref: float) -> None:
+        self.chain = chain
+        self.trib = trib
+        self.v_ref = v_ref
+        self.nodes = slice(chain.t0, chain.t0 + chain.cells + 1)
+        #: the contact state the node layout below belongs to (None: not built yet)
+        self._contact: list[bool] | None = None
+        self._m_eff = np.empty(0)
+        self._free: Array | None = None
+        self._partners: list[tuple[int, int]] = []
+
+    def _layout(self) -> tuple[Array, Array | None, list[tuple[int, int]]]:
+        """The sliding masses of the tablet nodes for the chain's contact state: (m_eff, free,
+        partners).  A node merged with a pillar or the hammer moves with it (the pair's mass,
+        listed in partners as (tablet node, partner node)); a node on the base does not slide
+        (free masks the sliding nodes, None when they all slide)."""
+        chain = self.chain
+        if self._contact != chain.contact:
+            self._contact = list(chain.contact)
+            m_eff = chain.m[self.nodes].copy()
+            free = np.ones(chain.cells + 1, dtype=bool)
+            self._partners = []
+            for end, partner in zip((0, chain.cells), chain.partner_of_tablet_ends(), strict=True):
+                if partner == BASE:
+                    free[end] = False
+                elif partner is not None:
+                    m_eff[end] += chain.m[partner]
+                    self._partners.append((end, partner))
+            self._m_eff = m_eff
+            self._free = None if free.all() else free
+        return self._m_eff, self._free, self._partners
+
+    def step(self, v: Array, bound: Array, dt: float) -> tuple[float, Array]:
+        """Apply the friction over dt: updates v in place; returns the kinetic energy removed [J]
+        and the signed wall shear per node [Pa].
+
+        ``bound`` is min(mu_wall p_w, m_f Y_M / sqrt 3) per cell [Pa]; a node's bound is the
+        mean of its cells' and acts on its tributary side area.
+        """
+        tau_bound = np.empty(bound.size + 1)
+        tau_bound[1:-1] = 0.5 * (bound[1:] + bound[:-1])
+        tau_bound[0] = bound[0]
+        tau_bound[-1] = bound[-1]
+        m_eff, free, partners = self._layout()
+        v_star = v[self.nodes].copy()
+        if free is None:
+            v_new = _implicit_friction(v_star, dt * tau_bound * self.trib / m_eff, self.v_ref)
+        else:
+            v_new = v_star.copy()
+            v_new[free] = _implicit_friction(v_star[free], dt * tau_bound[free] * self.trib[free]
+                                             / m_eff[free], self.v_ref)
+        v[self.nodes] = v_new
+        for end, partner in partners:
             v[partner] = v_new[end]
-    return float(0.5 * m_eff @ (v_star**2 - v_new**2)), tau_bound * np.tanh(v_new / v_ref)
+        return (float(0.5 * m_eff @ (v_star**2 - v_new**2)),
+                tau_bound * np.tanh(v_new / self.v_ref))
+
+
+def _cell_histories(samples: dict[str, list[Array]], z0_cells: Array) -> dict[str, Array]:
+    """The (nt, n) histories of CELL_FIELDS from the raw samples of ``simulate_column``: stress
+    and strain (n, 6), p_w and the info fields per sample, and the tablet node displacements
+    w (n + 1) for the cell-centre depth z."""
+    sig = np.array(samples["sigma"])
+    eps = np.array(samples["eps"])
+    w = np.array(samples["w"])
+    fields = {"eps_zz": eps[:, :, 2], "eps_rr": eps[:, :, 0], "sigma_zz": sig[:, :, 2],
+              "sigma_rr": sig[:, :, 0], "pressure": 0.0 - sig[:, :, :3].mean(axis=2),
+              "von_mises": von_mises(deviator(sig)), "z": z0_cells + 0.5 * (w[:, 1:] + w[:, :-1])}
+    fields |= {key: np.array(samples[key]) for key in ("p_w", *INFO_FIELDS)}
+    return {key: np.ascontiguousarray(fields[key]) for key in CELL_FIELDS}
 
 
 def _contact_end(times: list[float], force: list[float], releases: list[float]) -> float | None:
@@ -627,6 +716,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
         solver = solve_strain_rate
     rho = float(params.elastic.rho0)
     fr = params.friction
+    mu_face, mu_wall, m_f = fr.mu_face, fr.mu_wall, fr.m_f  # read once, not every step
     k_s = app.k_sleeve
     kR = k_s * app.R_tab
     tablet = _Tablet(model, solver, cells, kR, one_pass, int(material_every))
@@ -648,6 +738,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     side = 2.0 * math.pi * app.R_tab * h
     trib = np.full(cells + 1, side)
     trib[[0, -1]] *= 0.5
+    wall = _WallFriction(chain, trib, fr.v_ref)
     EK = app.impact_energy(velocity)
     ledger = EnergyLedger(EK)
 
@@ -658,25 +749,27 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     f = chain.forces(w, tablet.sigma[:, 2])
     acc, lam = chain.accelerations(f, w, 0.0)
     tau_nodes = np.zeros(cells + 1)
-    samples: dict[str, list[Array]] = {k: [] for k in (*CELL_FIELDS, *NODE_FIELDS)}
+    # the raw samples (copies): tablet stress and strain (n, 6), p_w and the info fields of
+    # CELL_FIELDS (n,), the node fields (n + 1,); the derived cell fields follow at the end
+    samples: dict[str, list[Array]] = {k: [] for k in ("sigma", "eps", "p_w", *INFO_FIELDS,
+                                                         *NODE_FIELDS)}
     hammer: dict[str, list[float]] = {"force": [], "velocity": [], "displacement": []}
     times: list[float] = []
     z0_cells = (np.arange(cells) + 0.5) * h
     z0_nodes = np.arange(cells + 1) * h
 
     def record(time: float) -> None:
-        sig, eps, info = tablet.sigma, tablet.eps, tablet.info
+        eps, info = tablet.eps, tablet.info
         p_w = kR * np.maximum(eps[:, 0], 0.0)
-        wt = w[tab]
-        values = {"eps_zz": eps[:, 2], "eps_rr": eps[:, 0], "sigma_zz": sig[:, 2],
-                  "sigma_rr": sig[:, 0], "pressure": 0.0 - sig[:, :3].mean(axis=1),
-                  "von_mises": von_mises(deviator(sig)), "p_w": p_w, "Y_M": info["Y_M"],
-                  "damage": info["damage"], "crack_radius": info["crack_radius"],
-                  "T_bulk": info["T_bulk"], "z": z0_cells + 0.5 * (wt[1:] + wt[:-1]),
-                  "v": v[tab], "w": wt, "tau_wall": tau_nodes}
-        for key, value in values.items():
-            samples[key].append(np.array(value, dtype=float))
-        hammer["force"].append(float(lam[0]))
+        samples["sigma"].append(tablet.sigma.copy())
+        samples["eps"].append(eps.copy())
+        samples["p_w"].append(p_w)
+        for key in INFO_FIELDS:
+            samples[key].append(np.array(info[key], dtype=float))
+        samples["v"].append(v[tab].copy())
+        samples["w"].append(w[tab].copy())
+        samples["tau_wall"].append(tau_nodes.copy())
+        hammer["force"].append(lam[0])
         hammer["velocity"].append(float(v[0]))
         hammer["displacement"].append(float(w[0]))
         times.append(time)
@@ -688,33 +781,35 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     steps = 0
     next_sample = 0.0
     dt_limit_steel = (chain.h_p / c_st) if n_p else math.inf
+    wave_info = tablet.info  # the info c_tab belongs to: it changes at material updates only
     while True:
         if time >= next_sample - 1e-15:
             record(time)
             next_sample += sample_interval
         if time >= duration:
             break
-        c_tab = math.sqrt(float(np.max(tablet.info["wave_modulus"])) / rho)
+        if tablet.info is not wave_info:
+            wave_info = tablet.info
+            c_tab = math.sqrt(float(np.max(wave_info["wave_modulus"])) / rho)
         dt = cfl * min(h / c_tab, dt_limit_steel)
         v += 0.5 * dt * acc
         w += dt * v
         sigma_old = tablet.sigma
-        work, diss = tablet.step((w[t0 + 1:t0 + cells + 1] - w[t0:t0 + cells]) / h, dt, time)
+        work, diss = tablet.step((w[chain.tablet_lower] - w[chain.tablet_upper]) / h, dt, time)
         ledger.add("W_tablet_stress", V * work.sum())
         for col, term in enumerate(("W_ve", "W_p", "W_cr")):
             ledger.add(term, V * diss[:, col].sum())
         Y_M = tablet.info["Y_M"]
-        ends = [0, cells - 1]
-        s_mid = 0.5 * (sigma_old[ends, 2] + tablet.sigma[ends, 2])
-        ledger.add("W_friction_face", dt * float(face_friction_power(
-            s_mid, tablet.D[ends, 0], app.R_tab, Y_M[ends], fr.mu_face, fr.m_f).sum()))
+        face_power = sum(face_friction_power(
+            0.5 * (float(sigma_old[end, 2]) + float(tablet.sigma[end, 2])), float(tablet.D[end, 0]),
+            app.R_tab, float(Y_M[end]), mu_face, m_f) for end in (0, cells - 1))
+        ledger.add("W_friction_face", dt * face_power)
         f = chain.forces(w, tablet.sigma[:, 2])
         acc, lam = chain.accelerations(f, w, time + dt)
         v += 0.5 * dt * acc
-        if fr.mu_wall > 0.0:
-            bound = wall_shear_bound(kR * np.maximum(tablet.eps[:, 0], 0.0), Y_M, fr.mu_wall,
-                                     fr.m_f)
-            lost, tau_nodes = _wall_friction_step(chain, v, bound, trib, dt, fr.v_ref)
+        if mu_wall > 0.0:
+            bound = wall_shear_bound(kR * np.maximum(tablet.eps[:, 0], 0.0), Y_M, mu_wall, m_f)
+            lost, tau_nodes = wall.step(v, bound, dt)
             ledger.add("W_friction_wall", lost)
         lost, merged = chain.close_gaps(w, v)
         if merged:
@@ -724,7 +819,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
         steps += 1
 
     return ColumnResult(
-        time=np.array(times), cells={k: np.array(samples[k]) for k in CELL_FIELDS},
+        time=np.array(times), cells=_cell_histories(samples, z0_cells),
         nodes={k: np.array(samples[k]) for k in NODE_FIELDS},
         hammer={k: np.array(x) for k, x in hammer.items()}, energy=ledger.arrays(),
         z0_cells=z0_cells, z0_nodes=z0_nodes, EK=EK, velocity=float(velocity),

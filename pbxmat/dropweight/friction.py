@@ -58,8 +58,8 @@ def tau_face(sigma_zz: ArrayLike, r: float, R_tab: float, Y_M: ArrayLike, mu_fac
     return np.minimum(mu_face * s * (r / R_tab), shear_cap(Y_M, m_f))
 
 
-def face_friction_power(sigma_zz: ArrayLike, eps_rr_dot: ArrayLike, R_tab: float, Y_M: ArrayLike,
-                        mu_face: float, m_f: float) -> NDArray[np.float64]:
+def face_friction_power(sigma_zz: float, eps_rr_dot: float, R_tab: float, Y_M: float,
+                        mu_face: float, m_f: float) -> float:
     """Power dissipated by face friction on one tablet face [W] (MODEL.md 9, 10).
 
     The tablet's radial flow speed on the face is |r eps_rr_dot| (homogeneous radial strain rate
@@ -69,13 +69,14 @@ def face_friction_power(sigma_zz: ArrayLike, eps_rr_dot: ArrayLike, R_tab: float
           = 2 pi |eps_rr_dot| [ mu_face |sigma_zz| r1^4 / (4 R) + tau_c (R^3 - r1^3) / 3 ],
 
     with tau_c the cap and r1 = min(R, tau_c R / (mu_face |sigma_zz|)) where the cap starts.
+    Scalar arguments (one face per call); the powers of r1 use numpy's pow, as the array
+    functions of this module do (Python's ``**`` can differ from it in the last bit).
     """
-    s, rate, cap = np.broadcast_arrays(np.abs(np.asarray(sigma_zz, dtype=float)),
-                                       np.abs(np.asarray(eps_rr_dot, dtype=float)),
-                                       shear_cap(Y_M, m_f))
-    slope = mu_face * s / R_tab
-    capped = slope * R_tab > cap
-    r1 = np.full(s.shape, R_tab)
-    r1[capped] = cap[capped] / slope[capped]
-    tail = np.where(capped, cap * (R_tab**3 - r1**3) / 3.0, 0.0)
-    return 2.0 * math.pi * rate * (slope * r1**4 / 4.0 + tail)
+    cap = float(shear_cap(Y_M, m_f))
+    slope = mu_face * abs(sigma_zz) / R_tab
+    if slope * R_tab > cap:
+        r1 = cap / slope
+        tail = cap * (R_tab**3 - float(np.power(r1, 3))) / 3.0
+    else:
+        r1, tail = R_tab, 0.0
+    return 2.0 * math.pi * abs(eps_rr_dot) * (slope * float(np.power(r1, 4)) / 4.0 + tail)
