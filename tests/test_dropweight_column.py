@@ -151,6 +151,18 @@ def test_multirate_update_is_exact_for_the_elastic_tablet(params):
                                    atol=1e-9 * np.abs(ref).max())
 
 
+def test_the_elastic_tablet_gets_its_exact_control_solve_by_default(params):
+    """Without a solver, an ElasticTablet column uses solve_elastic_control: the same run bit for
+    bit as with it given.  Each cell starts on the free-sleeve branch (eps_rr = 0) and presses on
+    the sleeve, so the per-step update re-solves it with the control solver."""
+    given = _elastic(params, cells=12, duration=30e-6, material_every=1)
+    default = simulate_column(params, V, ElasticTablet(params), cells=12, duration=30e-6,
+                              material_every=1)
+    for key in ("sigma_zz", "sigma_rr", "eps_rr"):
+        assert np.array_equal(default.cells[key], given.cells[key])
+    assert np.all(given.cells["eps_rr"][0] == 0.0) and np.all(given.cells["eps_rr"][-1] > 0.0)
+
+
 def test_multirate_update_converges_to_the_per_step_update(params):
     """PBX tablet, 24 cells, 100 us at 4.5 m/s: the material updated every 1, 2 and 4 steps.
     The peak pressure, the peak hammer force and the plastic work agree to MULTIRATE_TOL

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pbxmat.dropweight.apparatus import Apparatus
+from pbxmat.dropweight.elastic import ElasticTablet, solve_elastic_control
 from pbxmat.dropweight.friction import face_friction_power, wall_shear_bound
 from pbxmat.dropweight.ledger import EnergyLedger
 from pbxmat.errors import InputError, SolverError
@@ -673,7 +674,8 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     sample_interval : float
         Interval of the stored histories [s] (the first step past each multiple is stored).
     solver : callable, optional
-        Mixed-control solve with the signature of ``pbxmat.control.solve_strain_rate`` (default).
+        Mixed-control solve with the signature of ``pbxmat.control.solve_strain_rate``; default
+        ``solve_strain_rate``, or ``solve_elastic_control`` (exact) for an ``ElasticTablet``.
     pillar_cells : int, optional
         Cells per pillar; default: as many as make the steel cell transit time match the tablet's.
     one_pass : bool
@@ -713,7 +715,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
         model = MaterialModel(params)
     if solver is None:
         from pbxmat.control import solve_strain_rate
-        solver = solve_strain_rate
+        solver = solve_elastic_control if isinstance(model, ElasticTablet) else solve_strain_rate
     rho = float(params.elastic.rho0)
     fr = params.friction
     mu_face, mu_wall, m_f = fr.mu_face, fr.mu_wall, fr.m_f  # read once, not every step
