@@ -65,7 +65,7 @@ class _BatchRHS:
     def __init__(self, model: MaterialModel, paths: list[LoadingPath], burning: np.ndarray,
                  drift_time: float, typical: np.ndarray) -> None:
         self.model = model
-        self.paths = PathBatch(paths)
+        self.batch = PathBatch(paths)
         self.n = len(paths)
         self.size = model.layout.size
         coeff = [p.coefficients() for p in paths]
@@ -85,7 +85,7 @@ class _BatchRHS:
         """Imposed values and rates (n * rep, 6) for the states Y (n * rep, size), each point's
         row repeated rep times; traction rows are scaled by 1 - d_cr of their state (the rate
         term -d_cr_dot g is left to the Baumgarte relaxation)."""
-        g, g_dot = self.paths.target(t)
+        g, g_dot = self.batch.target(t)
         if rep > 1:
             g, g_dot = np.repeat(g, rep, axis=0), np.repeat(g_dot, rep, axis=0)
         if self.traction.any():

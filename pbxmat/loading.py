@@ -195,8 +195,9 @@ class PathBatch:
         keys: dict[tuple[bytes, int], list[int]] = {}
         for i, path in enumerate(paths):
             keys.setdefault((path.time.tobytes(), path._coef.shape[0]), []).append(i)
-        #: per group: its knots, its path indices and the coefficients (order + 1, N - 1, m, 6)
-        #: of all six components (zero where a path leaves a component free)
+        #: per group: its knots, its path indices and the coefficients
+        #: (order + 1, N - 1, members, 6) of all six components (zero where a path leaves a
+        #: component free)
         self._groups: list[tuple[list[float], np.ndarray, np.ndarray]] = []
         for members in keys.values():
             first = paths[members[0]]

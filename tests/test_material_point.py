@@ -380,6 +380,13 @@ def test_path_batch_rows_are_the_paths_targets_bit_for_bit():
              LoadingPath(t, {"yy": ("stress", rng.normal(size=t.size) * 1e8)})]
     batch = PathBatch(paths)
     assert len(batch._groups) == 3
+    one_grid = PathBatch([paths[0], paths[2]])  # the drop-weight case: one grid, one evaluation
+    assert len(one_grid._groups) == 1
+    for s in rng.uniform(t[0], t[-1], 50):
+        g, g_dot = one_grid.target(s)
+        for i, path in enumerate((paths[0], paths[2])):
+            want, want_dot = path.target(s)
+            assert np.array_equal(g[i], want) and np.array_equal(g_dot[i], want_dot)
     for s in np.append(rng.uniform(min(t[0], t2[0]), max(t[-1], t2[-1]), 100), [t[0], t[5]]):
         g, g_dot = batch.target(s)
         for i, path in enumerate(paths):

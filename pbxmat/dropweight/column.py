@@ -123,7 +123,6 @@ class _Chain:
         A = app.area
         self.A = A
         self.h = app.H_tab / cells
-        self.n_p = pillar_cells
         self.h_p = app.H_pillar / pillar_cells if pillar_cells else 0.0
         self.k_p = app.E_st * A / self.h_p if pillar_cells else 0.0
         sizes = [1]
@@ -155,6 +154,8 @@ class _Chain:
                                 for s in self.pillars]
         self.tablet_upper = slice(self.t0, self.t0 + cells)
         self.tablet_lower = slice(self.t0 + 1, self.t0 + cells + 1)
+        #: all tablet nodes
+        self.tablet_nodes = slice(self.t0, self.t0 + cells + 1)
         tb = self.t0 + cells
         if pillar_cells:
             up, lo = self.pillars
@@ -469,9 +470,10 @@ class _MacroStep:
 
     k steps [-] at most; the start state y, its state terms and strain eps; the tangent T
     (n, 6, 6) [Pa] and the D-free stress rate r0 = sigma_dot - T D (n, 6) [Pa/s] there; the
-    start state's dissipation rates (n, 3) [W/m^3] (``_dissipation_rates``); the control
-    arrays (a, b) of a sleeve pattern (``_Tablet._controls``).  The inverse of the control
-    matrix a T + b I is computed per cell and sleeve branch when a step first needs it.
+    start state's dissipation rates (n, 3) [W/m^3] (``_dissipation_rates``); the function
+    giving the control arrays (a, b) of a sleeve pattern (``_Tablet._controls``).  The inverse
+    of the control matrix a T + b I is computed per cell and sleeve branch when a step first
+    needs it.
     """
 
     k: int
@@ -571,7 +573,7 @@ class _WallFriction:
         self.chain = chain
         self.trib = trib
         self.v_ref = v_ref
-        self.nodes = slice(chain.t0, chain.t0 + chain.cells + 1)
+        self.nodes = chain.tablet_nodes
         #: the contact state the node layout below belongs to (None: not built yet)
         self._contact: list[bool] | None = None
         self._m_eff = np.empty(0)
@@ -734,8 +736,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     else:
         n_p = max(1, math.ceil(app.H_pillar / (h * c_st / c_tab)))
     chain = _Chain(app, rho, cells, n_p)
-    t0 = chain.t0
-    tab = slice(t0, t0 + cells + 1)
+    tab = chain.tablet_nodes
     V = app.area * h
     side = 2.0 * math.pi * app.R_tab * h
     trib = np.full(cells + 1, side)
@@ -783,7 +784,7 @@ def simulate_column(params: Parameters, velocity: float, model: Any = None, *, c
     steps = 0
     next_sample = 0.0
     dt_limit_steel = (chain.h_p / c_st) if n_p else math.inf
-    wave_info = tablet.info  # the info c_tab belongs to: it changes at material updates only
+    wave_info = tablet.info  # the info c_tab belongs to: recomputed whenever it is replaced
     while True:
         if time >= next_sample - 1e-15:
             record(time)

@@ -69,8 +69,8 @@ def face_friction_power(sigma_zz: float, eps_rr_dot: float, R_tab: float, Y_M: f
           = 2 pi |eps_rr_dot| [ mu_face |sigma_zz| r1^4 / (4 R) + tau_c (R^3 - r1^3) / 3 ],
 
     with tau_c the cap and r1 = min(R, tau_c R / (mu_face |sigma_zz|)) where the cap starts.
-    Scalar arguments (one face per call); the powers of r1 use numpy's pow, as the array
-    functions of this module do (Python's ``**`` can differ from it in the last bit).
+    Scalar arguments only (one face per call); the powers of r1 use ``np.power`` (Python's
+    ``**`` can differ from it in the last bit).
     """
     cap = float(shear_cap(Y_M, m_f))
     slope = mu_face * abs(sigma_zz) / R_tab
