@@ -76,6 +76,8 @@ class _BatchRHS:
         #: (n, 6) rows imposed as traction: target scaled by the point's intact share 1 - d_cr
         self.traction = np.array([p.traction_rows() for p in paths])
         self.D = np.zeros((self.n, 6))
+        #: end of the span being integrated [s] (``PathBatch.target``; None: right-continuous)
+        self.stop: float | None = None
         self.nfev = 0
         self.njev = 0
         #: (size,) the state's scale for the Jacobian increments (atol / rtol)
@@ -85,7 +87,7 @@ class _BatchRHS:
         """Imposed values and rates (n * rep, 6) for the states Y (n * rep, size), each point's
         row repeated rep times; traction rows are scaled by 1 - d_cr of their state (the rate
         term -d_cr_dot g is left to the Baumgarte relaxation)."""
-        g, g_dot = self.batch.target(t)
+        g, g_dot = self.batch.target(t, self.stop)
         if rep > 1:
             g, g_dot = np.repeat(g, rep, axis=0), np.repeat(g_dot, rep, axis=0)
         if self.traction.any():
@@ -175,6 +177,16 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
                           variable="strain")
 
 
+def _cvode_step(solver: sun.cvode.CVODE, t: float, tstop: float, model: MaterialModel,
+                names: list[str]):
+    """One CVODE call to t (not past tstop); a failure raises SolverError with where and why."""
+    res = solver.step(t, tstop=tstop)
+    if not res.success:
+        _check_finite(np.asarray(res.y), float(res.t), model, names)
+        raise SolverError(f"CVODE: {res.message}", time_s=float(res.t), point=", ".join(names))
+    return res
+
+
 def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray, *,
               method: str = "cvode", rtol: float = DEFAULT_RTOL, dt: float = DEFAULT_DT_EXPLICIT,
               drift_time: float = DEFAULT_DRIFT_TIME, y0: np.ndarray | None = None,
@@ -216,7 +228,9 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     start = _time.perf_counter()
     stats: dict = {"method": method}
     if method == "cvode":
-        atol = np.tile(model.absolute_tolerance(scale=rtol / DEFAULT_RTOL), n)
+        atol = np.concatenate([model.absolute_tolerance(scale=rtol / DEFAULT_RTOL,
+                                                        strain_rate=p.strain_rate_scale())
+                               for p in paths])
         options = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=max_num_steps,
                        max_step=(t_out[-1] - t_out[0]) / 100.0, jacfn=rhs.jacobian)
         if n > 1:
@@ -224,15 +238,20 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
         solver = sun.cvode.CVODE(rhs, **options)
         solver.init_step(t_out[0], y_start.ravel())
         # outputs are interpolated by CVODE (no forced stop); it stops only where a linear
-        # path's rate jumps and at the end of the paths
-        stops = np.append(breaks[breaks > t_out[0]], t_out[-1])
+        # path's rate jumps and at the end of the paths.  Each span between such stops is
+        # integrated from a fresh start (no multistep history across the jump), its last step
+        # with the rate of the span (``rhs.stop``); an output within 1e-15 of a stop is the
+        # stop's state
+        stops = np.append(breaks[(breaks > t_out[0]) & (breaks < t_out[-1])], t_out[-1])
+        span = 0
+        rhs.stop = float(stops[0])
         for k, t in enumerate(t_out[1:], start=1):
-            tstop = float(stops[np.searchsorted(stops, t - 1e-15 * abs(t))])
-            res = solver.step(t, tstop=tstop)
-            if not res.success:
-                _check_finite(np.asarray(res.y), float(res.t), model, names)
-                raise SolverError(f"CVODE: {res.message}", time_s=float(res.t),
-                                  point=", ".join(names))
+            while t - 1e-15 * abs(t) > stops[span]:
+                res = _cvode_step(solver, rhs.stop, rhs.stop, model, names)
+                span += 1
+                solver.init_step(float(res.t), np.array(res.y, dtype=float))
+                rhs.stop = float(stops[span])
+            res = _cvode_step(solver, t, rhs.stop, model, names)
             Y = np.asarray(res.y).reshape(n, size)
             _check_finite(Y, t, model, names)
             _check_admissible(Y, t, model, names)
@@ -248,6 +267,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
         yp = np.empty_like(y)
         k1 = np.empty_like(y)
         for stop in stops:
+            rhs.stop = stop
             while t < stop - 1e-12 * dt:
                 h = min(dt, stop - t)
                 rhs(t, y, k1)
@@ -261,7 +281,9 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
                 out[:, k] = y.reshape(n, size)
                 k += 1
         stats.update(nfev=rhs.nfev, steps=steps, dt=dt)
-    # strain rate at the outputs (for the tables): one vectorised control solve per time
+    # strain rate at the outputs (for the tables): one vectorised control solve per time, at a
+    # node of a linear path the rate after it
+    rhs.stop = None
     for k, t in enumerate(t_out):
         D_out[:, k], _, _ = rhs.evaluate(t, out[:, k].ravel())
     stats["wall_time_s"] = _time.perf_counter() - start

@@ -101,6 +101,12 @@ class LoadingPath:
                 a[k], b[k] = 0.0, 1.0
         return a, b
 
+    def strain_rate_scale(self) -> float:
+        """The largest |rate| of the strain-imposed components at the path's knots [1/s] (0
+        without one): the loading's strain-rate scale."""
+        rows = [k for k, (kind, _) in enumerate(self.controls.values()) if kind == "strain"]
+        return float(np.abs(self._coef[-2][:, rows]).max()) if rows else 0.0
+
     def traction_rows(self) -> np.ndarray:
         """(6,) bool: the components imposed as ``traction`` (scaled by 1 - d_cr)."""
         rows = np.zeros(6, dtype=bool)
@@ -166,9 +172,11 @@ class LoadingPath:
             raise InputError(f"{file.name}: {exc}") from None
 
 
-def _interval(knots: list[float], t: float) -> int:
-    """Index of the interval of ``knots`` holding t (the end intervals extended)."""
-    return min(max(bisect.bisect_right(knots, t) - 1, 0), len(knots) - 2)
+def _interval(knots: list[float], t: float, left: bool = False) -> int:
+    """Index of the interval of ``knots`` holding t (the end intervals extended); at a knot the
+    interval to its right, or with ``left`` the one to its left."""
+    i = (bisect.bisect_left if left else bisect.bisect_right)(knots, t) - 1
+    return min(max(i, 0), len(knots) - 2)
 
 
 def _horner(coef: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -206,16 +214,22 @@ class PathBatch:
                 coef[:, :, j, paths[i]._rows] = paths[i]._coef
             self._groups.append((first._knots, np.array(members), coef))
 
-    def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Imposed values g(t) and rates g_dot(t) of every path, (n, 6) each."""
+    def target(self, t: float, stop: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Imposed values g(t) and rates g_dot(t) of every path, (n, 6) each.
+
+        ``stop`` [s] is the end of the span being integrated: at t >= stop a knot's rate is the
+        one of the interval left of it (a step that ends on a node of a linear path belongs to
+        the interval before the node; elsewhere, and for PCHIP paths, both sides agree).
+        """
+        left = stop is not None and t >= stop
         if len(self._groups) == 1:
             knots, _, coef = self._groups[0]
-            i = _interval(knots, t)
+            i = _interval(knots, t, left)
             return _horner(coef[:, i], t - knots[i])
         g = np.empty((self.n, 6))
         g_dot = np.empty((self.n, 6))
         for knots, members, coef in self._groups:
-            i = _interval(knots, t)
+            i = _interval(knots, t, left)
             g[members], g_dot[members] = _horner(coef[:, i], t - knots[i])
         return g, g_dot
 

@@ -59,12 +59,22 @@ class MaterialModel:
         y[:, self._sl["T_b"]] = p.thermal.T0
         return y
 
-    def absolute_tolerance(self, scale: float = 1.0) -> np.ndarray:
-        """Per-variable absolute tolerances (size,) for CVODE, in each slot's unit."""
+    def absolute_tolerance(self, scale: float = 1.0, strain_rate: float = 0.0) -> np.ndarray:
+        """Per-variable absolute tolerances (size,) for CVODE, in each slot's unit, at rtol 1e-6;
+        ``scale`` multiplies them (the driver uses rtol / 1e-6).
+
+        The lagged effective strain rate ``rate_seen`` [1/s] gets 1e-6 max(1, strain_rate)
+        [1/s] at rtol 1e-6, i.e. rtol times the loading's strain-rate scale ``strain_rate``
+        [1/s] (the driver passes the path's peak imposed strain rate) and at least rtol x 1 1/s.
+        Its own value passes through zero whenever the loading turns, where a tolerance relative
+        to it alone makes CVODE resolve the 0.1 us lag's answer to every kink of eps_dot_eff
+        (docs/model.md, "Choice 1"; at the drop-weight points 2.4 times the right-hand sides).
+        """
         per_slot = {"strain": 1e-10, "s_n": 1e1, "c": 1e-11, "f_c": 1e-10, "f_sh": 1e-10,
                     "eps_p": 1e-10, "plastic_strain": 1e-10, "rho": 1e-7, "e_int": 1e-4,
                     "T_b": 1e-6, "lam_a": 1e-14, "lam": 1e-14, "T_mech": 1e-6, "W_work": 1e-2,
-                    "W_ve": 1e-2, "W_p": 1e-2, "W_cr": 1e-2, "W_cr_work": 1e-2, "rate_seen": 1e-6}
+                    "W_ve": 1e-2, "W_p": 1e-2, "W_cr": 1e-2, "W_cr_work": 1e-2,
+                    "rate_seen": 1e-6 * max(1.0, strain_rate)}
         atol = np.empty(self.layout.size)
         for slot in self.layout.slots:
             atol[self._sl[slot.name]] = per_slot[slot.name] * scale

@@ -50,10 +50,11 @@ def test_csv_path_run_plots_against_time(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert "peak_stress_Pa" not in summary and "hotspot_ignition" not in summary
     history = pd.read_csv(out / "history.csv")
-    # the imposed strain is followed at the path's nodes
+    # the imposed strain is followed at the path's nodes: the step that ends on a node takes
+    # the rate of the interval before it (PathBatch.target's stop)
     at = history["time [s]"].searchsorted([1e-5, 2e-5])
     assert history["strain_zz [-]"].iloc[at].to_numpy() == pytest.approx([-0.01, -0.005],
-                                                                           rel=1e-4)
+                                                                           rel=1e-8)
 
 
 GOOD = ("--rate", "1000", "--strain", "0.05")

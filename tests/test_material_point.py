@@ -209,7 +209,11 @@ def test_batched_jacobian_is_the_block_diagonal_derivative(params):
             rhs(t[-1], yy, f)
         ref[:, j] = (f1 - f2) / (2.0 * h)
     scale = np.abs(ref).max(axis=1, keepdims=True) + 1e-300  # per row: each rate's own scale
-    assert np.max(np.abs(J - ref) / scale) < 1e-2
+    # the bulk reaction's rows (Arrhenius rates ~1e-20 1/s near 300 K) are left out: their
+    # one-sided quotients are at round-off (a 1e-14 increment changes a 3.5e-20 rate by 3.5e-34)
+    names = model.layout.names_of_index()
+    rows = np.array([names[i % size] not in ("lam_a", "lam") for i in range(y.size)])
+    assert np.max(np.abs(J - ref)[rows] / scale[rows]) < 1e-2
     assert np.median(np.abs(J - ref)[ref != 0] / np.abs(ref[ref != 0])) < 1e-4
 
 
@@ -392,3 +396,47 @@ def test_path_batch_rows_are_the_paths_targets_bit_for_bit():
         for i, path in enumerate(paths):
             want, want_dot = path.target(s)
             assert np.array_equal(g[i], want) and np.array_equal(g_dot[i], want_dot)
+
+
+def test_a_step_that_ends_on_a_node_takes_the_rate_before_it():
+    """Linear path: at a node the rate is the next interval's, but with the span's ``stop`` at
+    that node it is the previous interval's (the step ending there belongs to it)."""
+    path = LoadingPath(np.array([0.0, 1e-5, 2e-5]), {"zz": ("strain", np.array([0.0, -0.01,
+                                                                                 -0.005]))})
+    batch = PathBatch([path])
+    k = COMPONENTS.index("zz")
+    assert batch.target(1e-5)[1][0, k] == pytest.approx(500.0)
+    assert batch.target(1e-5, stop=1e-5)[1][0, k] == pytest.approx(-1000.0)
+    assert batch.target(0.5e-5, stop=1e-5)[1][0, k] == pytest.approx(-1000.0)
+    assert batch.target(1e-5, stop=1e-5)[0][0, k] == pytest.approx(-0.01, rel=1e-14)
+
+
+@pytest.mark.parametrize("n_out", [41, 40])
+def test_imposed_strain_follows_a_linear_path_through_its_nodes(params, n_out):
+    """Three linear segments (the rate jumps at 10 and 20 us): each span between nodes is
+    integrated from a fresh start, its last step with its own rate, so the imposed strain holds
+    to round-off at every output, on the nodes (41 outputs) or between them (40)."""
+    t = np.array([0.0, 1e-5, 2e-5, 3e-5])
+    eps = np.array([0.0, -0.01, -0.005, -0.02])
+    h = run_point(params, LoadingPath(t, {"zz": ("strain", eps)}), n_out=n_out).history
+    want = np.interp(h["time [s]"], t, eps)
+    assert np.abs(h["strain_zz [-]"] - want).max() < 1e-12
+
+
+def test_rate_seen_tolerance_follows_the_loading_strain_rate(params):
+    """The lagged rate's absolute tolerance is rtol x max(1 1/s, the path's peak imposed strain
+    rate); every other slot's is the same for any loading."""
+    from pbxmat.loading import ready_made
+    from pbxmat.material import MaterialModel
+
+    model = MaterialModel(params)
+    path = ready_made("uniaxial-strain", 3e3, 0.03)
+    assert path.strain_rate_scale() == pytest.approx(3e3)
+    base = model.absolute_tolerance(scale=100.0)
+    fast = model.absolute_tolerance(scale=100.0, strain_rate=path.strain_rate_scale())
+    slot = model.layout["rate_seen"]
+    assert fast[slot] == pytest.approx(1e-4 * 3e3) and base[slot] == pytest.approx(1e-4)
+    others = np.ones(base.size, dtype=bool)
+    others[slot] = False
+    assert np.array_equal(fast[others], base[others])
+    assert np.array_equal(model.absolute_tolerance(strain_rate=0.5), model.absolute_tolerance())
