@@ -68,7 +68,7 @@ class MaterialModel:
         [1/s] (the driver passes the path's peak imposed strain rate) and at least rtol x 1 1/s.
         Its own value passes through zero whenever the loading turns, where a tolerance relative
         to it alone makes CVODE resolve the 0.1 us lag's answer to every kink of eps_dot_eff
-        (docs/model.md, "Choice 1"; at the drop-weight points 2.4 times the right-hand sides).
+        (docs/model.md, "Choice 4"; at the drop-weight points 1.7 times the right-hand sides).
         """
         per_slot = {"strain": 1e-10, "s_n": 1e1, "c": 1e-11, "f_c": 1e-10, "f_sh": 1e-10,
                     "eps_p": 1e-10, "plastic_strain": 1e-10, "rho": 1e-7, "e_int": 1e-4,

@@ -32,9 +32,9 @@ Array = NDArray[np.float64]
 POINT_INTERVAL = 1.0e-6
 
 #: CVODE relative tolerance of the point integrations: at 4.5 m/s (20 cells, 300 us) 1e-4 against
-#: 1e-6 moves the peaks of pressure by < 1e-6, of von Mises by < 3e-5 and of the hot-spot
-#: temperatures by < 4e-4 (0.1 K) and the final damage by < 3e-4 where it is large (E, F, G),
-#: < 4e-5 absolute where it is small (D), for a third of the right-hand sides (slow test
+#: 1e-6 moves the peaks of pressure by < 2e-5, of von Mises by < 3e-5 and of the hot-spot
+#: temperatures by < 8e-4 (0.3 K) and the final damage by < 2e-4 where it is large (E, F, G),
+#: < 4e-5 absolute where it is small (D), for 0.28 of the right-hand sides (slow test
 #: ``test_point_tolerance_is_converged``)
 POINT_RTOL = 1.0e-4
 
