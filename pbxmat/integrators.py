@@ -11,10 +11,11 @@ the drop-weight model uses for its seven monitored points.
 
 - ``method="cvode"``: scikit-sundae CVODE, BDF, relative tolerance ``rtol`` (default 1e-6) and
   the per-variable absolute tolerances of ``MaterialModel.absolute_tolerance`` scaled by
-  rtol / 1e-6; the integrator stops at every node of a linear path (where the imposed rate
-  jumps).  The Jacobian is a forward difference quotient taken in one vectorised evaluation:
-  every point's state is perturbed in each slot at once and the control is solved for all the
-  perturbed states together (``_BatchRHS.jacobian``), so a Jacobian costs about as much as two
+  rtol / 1e-6 (the lagged rate's on the path's strain-rate scale); the integrator stops at
+  every node of a linear path (where the imposed rate jumps) and starts afresh there.  The
+  Jacobian is a forward difference quotient taken in one vectorised evaluation: every point's
+  state is perturbed in each slot at once and the control is solved for all the perturbed
+  states together (``_BatchRHS.jacobian``), so a Jacobian costs about as much as two
   right-hand sides instead of one per state variable.
 - ``method="explicit"``: Heun's method (explicit, second order) with the fixed step ``dt``
   (default 5 ns, the source paper's step): the accuracy reference of the benchmarks and tests.
@@ -178,7 +179,7 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
 
 
 def _cvode_step(solver: sun.cvode.CVODE, t: float, tstop: float, model: MaterialModel,
-                names: list[str]):
+                names: list[str]) -> sun.cvode.CVODEResult:
     """One CVODE call to t (not past tstop); a failure raises SolverError with where and why."""
     res = solver.step(t, tstop=tstop)
     if not res.success:
