@@ -47,10 +47,10 @@ def main() -> None:
     print("crack hot spot, 200 us, |sigma_n| = 500 MPa, v_c 0 -> 0.5 m/s "
           f"({base.mesh.n} nodes, first cell {base.mesh.nodes[1]:.1e} m)")
     print(f"{'integrator':<14}{'wall [s]':>10}{'time ratio':>12}{'RHS calls':>11}"
-          f"{'RHS ratio':>11}{'steps':>8}{'peak T [K]':>12}{'dT_peak [K]':>13}")
+          f"{'RHS ratio':>11}{'Jacobians':>10}{'peak T [K]':>12}{'dT_peak [K]':>13}")
     for name, wall, res in rows:
         print(f"{name:<14}{wall:>10.4f}{wall / base_time:>12.2f}{res.rhs_calls:>11d}"
-              f"{res.rhs_calls / base.rhs_calls:>11.2f}{res.steps:>8d}"
+              f"{res.rhs_calls / base.rhs_calls:>11.2f}{res.njev:>10d}"
               f"{res.T_crack.max():>12.3f}{res.T_crack.max() - base.T_crack.max():>13.4f}")
 
 

@@ -6,6 +6,17 @@ midpoint.  With ``workers = k > 1`` each round evaluates the k equally spaced in
 parallel (k = 2: trisection) and keeps the sub-interval where the verdict first turns to
 "ignited" from below, so the bracket shrinks (k + 1)-fold per round in the time of one
 evaluation.  The result depends only on the verdicts, never on which worker finished first.
+
+The given ends are evaluated only when the search needs them.  The first round evaluates interior
+points only: when their verdicts differ, the bracket already lies between a non-igniting and an
+igniting velocity and neither end is ever run.  Otherwise the end the bracket still leans on is
+evaluated in the next round, beside k - 1 interior points, and the search stops with the bracket
+error if ``low`` ignites or ``high`` does not.  Under the monotone verdict that bisection assumes
+this gives the same errors as evaluating both ends first (one round later), and never more
+rounds.  When the first round brackets the threshold it gives the same final bracket in one
+round fewer (the shipped defaults: 10 evaluations in 5 rounds instead of 12 in 6); otherwise the
+second round cuts the bracket k-fold instead of (k + 1)-fold and ends in another bracket
+within the same tolerance.
 """
 
 from __future__ import annotations
@@ -96,7 +107,8 @@ class CriticalVelocityResult:
     first_ignition_point, mechanism : str or None
         Where and how the tablet ignites at ``high_m_s``.
     evaluations : tuple of Evaluation
-        Every velocity the search used, in the order it asked for them.
+        Every velocity the search used, in the order it asked for them (the given ends only
+        if it needed them).
     n_evaluated : int
         How many of them were computed (not taken from the cache).
     """
@@ -130,25 +142,49 @@ class CriticalVelocityResult:
 
 
 def planned_evaluations(low: float, high: float, tol: float, workers: int = 1) -> int:
-    """Evaluations a search from a clean cache makes: 2 + k ceil(log_(k+1)((high - low) / tol)).
+    """Most evaluations a search from a clean cache makes (the progress bar's first total).
+
+    The count repeats the search's own interval arithmetic (no logarithm rounding) for the case
+    in which the first round leaves one end of the bracket unevaluated, so that the second round
+    evaluates it beside ``workers - 1`` interior points.  With one worker that is every search
+    (ceil(log2((high - low) / tol)) midpoints and one end); with k > 1 workers a first round
+    whose verdicts differ saves that round's end and the search makes k ceil(log_(k+1)((high -
+    low) / tol)) evaluations.
 
     Parameters
     ----------
     low, high, tol : float
         Bracket and tolerance [m/s].
     workers : int
-        Interior points per round, k.
+        Velocities per round, k.
 
     Returns
     -------
     int
-        The count, by repeating the search's own interval arithmetic (no logarithm rounding).
     """
-    rounds = 0
-    while high - low > tol:
-        high = low + (high - low) / (workers + 1)
-        rounds += 1
-    return 2 + workers * rounds
+    return _remaining_evaluations(high - low, tol, workers, unevaluated_ends=2, started=False)
+
+
+def _round_plan(width: float, tol: float, workers: int, unevaluated_ends: int,
+                started: bool) -> tuple[int, int]:
+    """(ends, interior points) of the next round: the first round evaluates interior points
+    only unless the bracket is already within ``tol``; later rounds evaluate the ends not yet
+    known first."""
+    ends = unevaluated_ends if (started or width <= tol) else 0
+    interior = max(workers - ends, 0) if width > tol else 0
+    return ends, interior
+
+
+def _remaining_evaluations(width: float, tol: float, workers: int, unevaluated_ends: int,
+                           started: bool) -> int:
+    count = 0
+    while width > tol or unevaluated_ends:
+        ends, interior = _round_plan(width, tol, workers, unevaluated_ends, started)
+        count += ends + interior
+        width /= interior + 1
+        unevaluated_ends = 0 if ends else min(unevaluated_ends, 1)
+        started = True
+    return count
 
 
 def _check_bracket(low: float, high: float, tol: float, M_kg: float, workers: int) -> None:
@@ -183,9 +219,10 @@ def critical_velocity(
         :class:`Evaluation`.  With ``workers > 1`` it must be picklable (a module-level function
         or a ``functools.partial`` of one) and deterministic.
     low : float
-        Lower bracket end [m/s], > 0; must not ignite.
+        Lower bracket end [m/s], > 0; must not ignite (evaluated only when the search needs
+        it: the module docstring).
     high : float
-        Upper bracket end [m/s], > low; must ignite.
+        Upper bracket end [m/s], > low; must ignite (likewise).
     tol : float
         Stop when high - low <= tol [m/s], > 0.
     M_kg : float
@@ -240,19 +277,34 @@ def critical_velocity(
         log_.extend(out)
         return out
 
+    # the bracket's ends: their evaluations, None for a given end not evaluated yet
+    ev_low: Evaluation | None = None
+    ev_high: Evaluation | None = None
+    started = False
     try:
-        ev_low, ev_high = run([low, high])
-        if ev_low.ignited:
-            raise InputError(f"low = {low:g} m/s {ev_low.describe()}: lower the bracket")
-        if not ev_high.ignited:
-            raise InputError(f"high = {high:g} m/s {ev_high.describe()}: raise the bracket")
-        while high - low > tol:
-            step = (high - low) / (workers + 1)
-            interior = [low + i * step for i in range(1, workers + 1)]
-            results = [ev_low, *run(interior), ev_high]
-            j = next(i for i, ev in enumerate(results) if ev.ignited)
-            ev_low, ev_high = results[j - 1], results[j]
-            low, high = ev_low.velocity_m_s, ev_high.velocity_m_s
+        while high - low > tol or ev_low is None or ev_high is None:
+            unknown = [v for v, ev in ((low, ev_low), (high, ev_high)) if ev is None]
+            n_ends, n_in = _round_plan(high - low, tol, workers, len(unknown), started)
+            step = (high - low) / (n_in + 1)
+            interior = [low + i * step for i in range(1, n_in + 1)]
+            results = run(unknown[:n_ends] + interior)
+            for ev in results[:n_ends]:
+                if ev.velocity_m_s == low:
+                    ev_low = ev
+                else:
+                    ev_high = ev
+            if ev_low is not None and ev_low.ignited:
+                raise InputError(f"low = {low:g} m/s {ev_low.describe()}: lower the bracket")
+            if ev_high is not None and not ev_high.ignited:
+                raise InputError(f"high = {high:g} m/s {ev_high.describe()}: raise the bracket")
+            # an end not evaluated counts as what it must be: low not igniting, high igniting
+            row = [ev_low, *results[n_ends:], ev_high]
+            at = [low, *interior, high]
+            j = next(i for i in range(1, len(row)) if row[i] is None or row[i].ignited)
+            ev_low, ev_high, low, high = row[j - 1], row[j], at[j - 1], at[j]
+            bar.total = bar.done + _remaining_evaluations(
+                high - low, tol, workers, (ev_low is None) + (ev_high is None), True)
+            started = True
     finally:
         if pool is not None:
             pool.shutdown()

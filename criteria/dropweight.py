@@ -203,13 +203,20 @@ class DropWeightEvaluator:
         return bool(self.params.criteria.require_pressure_jump)
 
     def run(self, velocity: float) -> Any:
-        """The drop-weight run (column and points A-G) at ``velocity`` [m/s]."""
+        """The drop-weight run (column and points A-G) at ``velocity`` [m/s], its column
+        sampled at the points' interval (the point results are those of the default
+        sampling)."""
         from pbxmat.dropweight import run_dropweight
+        from pbxmat.dropweight.points import POINT_INTERVAL
 
+        options = dict(self.driver_options)
         try:
+            # the column sampled only as finely as the points read it: the same point
+            # histories, bit for bit (``run_dropweight``'s sample_interval)
             return run_dropweight(self.params, velocity, cells=self.cells,
                                   duration=self.duration_s, burn=self.integrates_pressure_jump,
-                                  **dict(self.driver_options))
+                                  sample_interval=options.get("interval", POINT_INTERVAL),
+                                  **options)
         except SolverError as exc:
             raise exc.with_context(f"impact velocity {velocity:g} m/s") from None
 

@@ -68,14 +68,14 @@ def solve_strain_rate(model, y: np.ndarray, D_guess: np.ndarray, a: np.ndarray, 
         scale = (np.abs(a) * (np.abs(info["stress_rate"])
                               + info["A"][:, None] * np.max(np.abs(D), axis=1, keepdims=True))
                  + np.abs(b * D) + np.abs(g_dot) + 1e-30)
-        if np.all(np.abs(res) <= CONTROL_RTOL * scale + 1e-300):
+        if (np.abs(res) <= CONTROL_RTOL * scale + 1e-300).all():
             return D, ydot, info
         if J is None:
             J = a[:, :, None] * model.tangent(info) + b[:, :, None] * np.eye(6)[None]
         D = D + np.linalg.solve(J, res[:, :, None])[:, :, 0]
     ydot, info = model.rates_at(terms, D)
     res = g_dot - (a * info["stress_rate"] + b * D)
-    if np.all(np.abs(res) <= CONTROL_ACCEPT * scale + 1e-300):
+    if (np.abs(res) <= CONTROL_ACCEPT * scale + 1e-300).all():
         return D, ydot, info
     worst = np.unravel_index(np.argmax(np.abs(res) / scale), res.shape)
     rel = np.abs(res[worst]) / scale[worst]

@@ -87,7 +87,7 @@ def crack_types(sigma1: np.ndarray, sigma3: np.ndarray, nu: float,
     g = np.where(t1, s1**2, np.where(t3, k * shear**2, np.where(t4, g4, 0.0)))
     sigma_n = np.where(t1, s1, np.where(t3, 0.0, sigma_n4))
     tau = np.where(t1, 0.0, np.where(t3, shear, R / S))
-    if np.any(t2):
+    if t2.any():
         # Type II plane: cos 2theta = pbar (2 - nu) / (nu R)
         x2 = np.clip(pbar * (2.0 - nu) / (nu * np.where(R > 0.0, R, 1.0)), -1.0, 1.0)
         g = np.where(t2, k * (R**2 + (2.0 - nu) * pbar**2 / nu), g)

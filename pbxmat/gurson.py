@@ -52,11 +52,13 @@ def flow_stress(sigma_e: np.ndarray, p: np.ndarray, f: np.ndarray, q1: float, q2
     """Matrix flow stress: the Y > 0 with Phi(sigma, Y) = 0 [Pa] (0 for a zero stress).
 
     Phi decreases and is convex in Y, so Newton's method from a lower bound converges
-    monotonically.  The lower bound is the larger of the two one-term roots.
+    monotonically.  The lower bound is the larger of the volumetric one-term root and the root
+    of the quadratic bound cosh x >= 1 + x^2 / 2, Y^2 = (sigma_e^2 + q1 f a^2) / (1 + q3 f^2 -
+    2 q1 f) with a = 3 q2 |p| / 2, which also bounds the deviatoric one-term root from above.
     """
     a = 1.5 * q2 * np.abs(p)
     rhs = 1.0 + q3 * f**2
-    lo_dev = sigma_e / np.sqrt(np.maximum(rhs - 2.0 * q1 * f, 1e-12))
+    lo_dev = np.sqrt((sigma_e**2 + q1 * f * a**2) / np.maximum(rhs - 2.0 * q1 * f, 1e-12))
     porous = f > 0.0
     arg = np.maximum(rhs / np.where(porous, 2.0 * q1 * f, 1.0), 1.0)
     acosh = np.arccosh(arg)
@@ -72,7 +74,7 @@ def flow_stress(sigma_e: np.ndarray, p: np.ndarray, f: np.ndarray, q1: float, q2
         dphi = minus_two_se2 / Y**3 - two_q1_f * np.sinh(u) * u / Y
         step = -phi / np.where(dphi < 0.0, dphi, -1.0)
         Y = Y + np.maximum(step, 0.0)
-        if np.all(np.abs(step) <= 1e-13 * Y):
+        if (np.abs(step) <= 1e-13 * Y).all():
             break
     return np.where(zero, 0.0, Y)
 
@@ -111,7 +113,7 @@ def plastic_flow(s: np.ndarray, p: np.ndarray, sigma_e: np.ndarray, f: np.ndarra
     Y_s = static_strength(eps_p, pp.sigma0, pp.h, pp.n_JC)
     n = s.shape[0]
     zero = np.zeros(n)
-    if not np.any(yield_function(sigma_e, p, Y_s, f, pp.q1, pp.q2, pp.q3) > 0.0):
+    if not (yield_function(sigma_e, p, Y_s, f, pp.q1, pp.q2, pp.q3) > 0.0).any():
         return {"D_p": np.zeros((n, 6)), "eps_p_dot": zero, "Y_M": Y_s, "Y_s": Y_s,
                 "plastic_power": zero}
     Y_flow = flow_stress(sigma_e, p, f, pp.q1, pp.q2, pp.q3)

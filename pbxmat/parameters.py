@@ -180,6 +180,10 @@ class Section(Mapping[str, Any]):
     def __init__(self, name: str, values: Mapping[str, Any]) -> None:
         self._name = name
         self._values = MappingProxyType(dict(values))
+        # plain attributes, so that ``section.name`` in the model's right-hand sides is an
+        # ordinary lookup (``__getattr__`` only reports a missing name)
+        self.__dict__.update({k: v for k, v in self._values.items()
+                              if not k.startswith("_") and not hasattr(type(self), k)})
 
     def __getattr__(self, key: str) -> Any:
         try:
@@ -214,6 +218,8 @@ class Parameters:
         self.path = path
         self._sections = {s: Section(s, {k: v["value"] for k, v in e.items()})
                           for s, e in self._entries.items()}
+        self.__dict__.update({s: sec for s, sec in self._sections.items()
+                              if not hasattr(type(self), s)})
 
     def __getattr__(self, section: str) -> Section:
         sections = self.__dict__.get("_sections", {})

@@ -43,7 +43,10 @@ def test_bisection_recovers_threshold_with_theoretical_evaluation_count(low, hig
     assert r.low_m_s < v_c <= r.high_m_s
     assert r.high_m_s - r.low_m_s <= tol
     assert abs(r.critical_velocity_m_s - v_c) <= tol / 2
-    expected = math.ceil(math.log2((high - low) / tol)) + 2
+    # every midpoint, and the one end the first midpoint leaves unevaluated (both ends when
+    # the bracket is within tol from the start)
+    midpoints = max(math.ceil(math.log2((high - low) / tol)), 0)
+    expected = midpoints + 1 if midpoints else 2
     assert len(ev.calls) == expected == r.n_evaluated == len(r.evaluations)
     assert planned_evaluations(low, high, tol) == expected
     assert [e.velocity_m_s for e in r.evaluations] == ev.calls  # the log is in evaluation order
@@ -52,8 +55,11 @@ def test_bisection_recovers_threshold_with_theoretical_evaluation_count(low, hig
 def test_each_evaluation_is_the_midpoint_of_the_current_bracket():
     r = critical_velocity(Threshold(4.3), 1.0, 12.0, 0.05, M, progress=False)
     lo, hi = 1.0, 12.0
-    assert [e.velocity_m_s for e in r.evaluations[:2]] == [lo, hi]
-    for e in r.evaluations[2:]:
+    first, end, *rest = r.evaluations
+    assert first.velocity_m_s == 6.5 and first.ignited
+    assert end.velocity_m_s == lo and not end.ignited  # the end the bracket leans on, next
+    hi = first.velocity_m_s
+    for e in rest:
         assert e.velocity_m_s == 0.5 * (lo + hi)
         lo, hi = (lo, e.velocity_m_s) if e.ignited else (e.velocity_m_s, hi)
     assert (lo, hi) == (r.low_m_s, r.high_m_s)
@@ -72,14 +78,24 @@ def test_energy_and_drop_height_at_both_ends_are_exact():
 
 
 def test_bracket_errors_are_one_clear_line_and_stop_the_search():
-    ev = Counting(Threshold(4.3))
+    ev = Counting(lambda v: Evaluation(v, True, 81e-6, "F", "crack"))
     with pytest.raises(InputError) as err:
-        critical_velocity(lambda v: Evaluation(v, True, 81e-6, "F", "crack"), 6.0, 12.0, 0.05, M,
-                          progress=False)
+        critical_velocity(ev, 6.0, 12.0, 0.05, M, progress=False)
     assert str(err.value) == "low = 6 m/s ignites (first at F, 81 us): lower the bracket"
+    assert ev.calls == [9.0, 6.0]  # the midpoint ignites, so low is evaluated next, and stops it
+    ev = Counting(Threshold(4.3))
     with pytest.raises(InputError, match=r"^high = 4 m/s does not ignite: raise the bracket$"):
         critical_velocity(ev, 1.0, 4.0, 0.05, M, progress=False)
-    assert ev.calls == [1.0, 4.0]
+    assert ev.calls == [2.5, 4.0]
+
+
+def test_bracket_error_with_two_workers_comes_in_the_second_round():
+    r = None
+    with pytest.raises(InputError, match=r"^low = 6 m/s ignites"):
+        r = critical_velocity(Threshold(1.0), 6.0, 12.0, 0.05, M, workers=2, progress=False)
+    assert r is None
+    with pytest.raises(InputError, match=r"^high = 12 m/s does not ignite"):
+        critical_velocity(Threshold(20.0), 6.0, 12.0, 0.05, M, workers=2, progress=False)
 
 
 @pytest.mark.parametrize("low, high, tol, match", [(5.0, 5.0, 0.05, "below high"),
@@ -108,35 +124,60 @@ def test_cache_reuses_known_velocities():
     assert again.evaluations == first.evaluations
     assert (again.low_m_s, again.high_m_s) == (first.low_m_s, first.high_m_s)
     finer = critical_velocity(ev, 1.0, 12.0, 0.01, M, progress=False, cache=cache)
-    assert len(ev.calls) == planned_evaluations(1.0, 12.0, 0.01) - len(first.evaluations)
+    fresh = Counting(Threshold(4.3))
+    critical_velocity(fresh, 1.0, 12.0, 0.01, M, progress=False)
+    known = {e.velocity_m_s for e in first.evaluations}
+    assert ev.calls == [v for v in fresh.calls if v not in known] and len(ev.calls) > 0
     assert abs(finer.critical_velocity_m_s - 4.3) <= 0.005
 
 
 def test_progress_bar_on_stderr_and_silent_when_off(capsys):
     critical_velocity(Threshold(4.3), 1.0, 12.0, 0.05, M)
     err = capsys.readouterr().err
-    assert "critical velocity [" in err and "10/10" in err and err.endswith("\n")
+    assert "critical velocity [" in err and "9/9" in err and err.endswith("\n")
     critical_velocity(Threshold(4.3), 1.0, 12.0, 0.05, M, progress=False)
     assert capsys.readouterr() == ("", "")
 
 
-def test_trisection_with_two_workers_is_deterministic_and_correct():
-    runs = [critical_velocity(Threshold(4.3), 1.0, 12.0, 0.05, M, workers=2, progress=False)
+def _rounds(evaluations, low, high, workers):
+    """Replay a search's log round by round: each round's velocities must be the bracket's ends
+    not evaluated yet and its equally spaced interior points; returns the rounds and the final
+    bracket."""
+    lo, hi, known, rounds, i = low, high, set(), [], 0
+    while hi - lo > 0.05 or not {lo, hi} <= known:
+        ends = [v for v in (lo, hi) if v not in known] if rounds or hi - lo <= 0.05 else []
+        n_in = workers - len(ends) if hi - lo > 0.05 else 0
+        want = ends + [lo + j * (hi - lo) / (n_in + 1) for j in range(1, n_in + 1)]
+        got = evaluations[i:i + len(want)]
+        assert [e.velocity_m_s for e in got] == want
+        known |= set(want)
+        i += len(want)
+        pts = [(lo, False)] + [(e.velocity_m_s, e.ignited) for e in got[len(ends):]] + [(hi, True)]
+        j = next(k for k, (_, lit) in enumerate(pts) if lit)
+        lo, hi = pts[j - 1][0], pts[j][0]
+        rounds.append(want)
+    assert i == len(evaluations)
+    return rounds, (lo, hi)
+
+
+@pytest.mark.parametrize("v_c, n_expected", [(6.5, 10), (4.3, 12), (11.99, 12)])
+def test_trisection_with_two_workers_is_deterministic_and_correct(v_c, n_expected):
+    runs = [critical_velocity(Threshold(v_c), 1.0, 12.0, 0.05, M, workers=2, progress=False)
             for _ in range(2)]
     r = runs[0]
     assert runs[0] == runs[1]
     assert all(e.payload["pid"] != os.getpid() for e in r.evaluations)  # ran in the pool
-    assert r.low_m_s < 4.3 <= r.high_m_s and r.high_m_s - r.low_m_s <= 0.05
-    rounds = math.ceil(math.log((12.0 - 1.0) / 0.05, 3))
-    assert r.n_evaluated == 2 + 2 * rounds == planned_evaluations(1.0, 12.0, 0.05, workers=2)
-    # Same bracket as the serial trisection reference (same verdicts, same arithmetic).
-    lo, hi = 1.0, 12.0
-    while hi - lo > 0.05:
-        step = (hi - lo) / 3
-        pts = [lo, lo + step, lo + 2 * step, hi]
-        j = next(i for i, v in enumerate(pts) if v >= 4.3)
-        lo, hi = pts[j - 1], pts[j]
-    assert (r.low_m_s, r.high_m_s) == (lo, hi)
+    assert r.low_m_s < v_c <= r.high_m_s and r.high_m_s - r.low_m_s <= 0.05
+    assert r.n_evaluated == n_expected <= planned_evaluations(1.0, 12.0, 0.05, workers=2) == 12
+    rounds, bracket = _rounds(r.evaluations, 1.0, 12.0, 2)
+    assert bracket == (r.low_m_s, r.high_m_s)
+    # evaluating both ends first takes 1 + ceil(log3(11 / 0.05)) = 6 rounds of two
+    assert all(len(x) == 2 for x in rounds) and len(rounds) <= 6
+    velocities = {e.velocity_m_s for e in r.evaluations}
+    # the first round brackets 6.5 m/s (4.667 does not ignite, 8.333 does): no end is evaluated;
+    # 4.3 m/s lies below 4.667, so low is evaluated in the second round (12 never)
+    assert (1.0 in velocities, 12.0 in velocities) == {6.5: (False, False), 4.3: (True, False),
+                                                        11.99: (False, True)}[v_c]
 
 
 def test_evaluation_from_tablet_verdict():

@@ -188,9 +188,9 @@ def test_bisection_on_synthetic_drop_weight_runs_finds_the_threshold():
     assert summary["drop_height_m"][1] == pytest.approx(r.high_m_s**2 / (2 * 9.80665))
     assert (summary["cells"], summary["duration_s"]) == (12, 20e-6)
     evs = summary["evaluations"]
-    assert len(evs) == r.n_evaluated and evs[1]["velocity_m_s"] == 12.0
-    assert evs[1]["ignited"] and evs[1]["ignition_time_s"] == pytest.approx(350e-6 / 12.0)
-    assert [p["point"] for p in evs[1]["points"]] == ["C", "F"]
+    assert len(evs) == r.n_evaluated and evs[0]["velocity_m_s"] == 6.5  # the first midpoint
+    assert evs[0]["ignited"] and evs[0]["ignition_time_s"] == pytest.approx(350e-6 / 6.5)
+    assert [p["point"] for p in evs[0]["points"]] == ["C", "F"]
     table = evaluations_table(r)
     assert list(table["velocity_m_s"]) == [e.velocity_m_s for e in r.evaluations]
     assert list(table["order"]) == list(range(len(table)))

@@ -106,3 +106,20 @@ def test_point_tolerance_is_converged(params):
         assert a["damage [-]"].iloc[-1] == pytest.approx(b["damage [-]"].iloc[-1], rel=1e-3,
                                                           abs=1e-4)
     assert runs[0]["A"].summary["stats"]["nfev"] < 0.5 * runs[1]["A"].summary["stats"]["nfev"]
+
+
+def test_search_samples_the_column_at_the_point_interval_with_the_same_results(params):
+    """The critical-velocity evaluator samples the column every 1 us (not every 0.05 us): the
+    points read the first sample at or after each microsecond either way, so their histories,
+    hot spots and verdict are the same, bit for bit."""
+    from criteria.dropweight import DropWeightEvaluator, evaluation_of_run
+    from pbxmat.dropweight.run import run_dropweight
+
+    evaluator = DropWeightEvaluator.from_parameters(params, cells=12, duration_s=40e-6)
+    coarse = evaluator.run(8.0)
+    fine = run_dropweight(params, 8.0, cells=12, duration=40e-6, burn=False)
+    assert coarse.column.time.size == 41 and fine.column.time.size > 400  # every step here
+    for name, point in fine.points.items():
+        assert point.history.equals(coarse.points[name].history)
+    ev_coarse, ev_fine = evaluator(8.0), evaluation_of_run(8.0, fine, params)
+    assert ev_coarse == ev_fine and ev_coarse.payload == ev_fine.payload

@@ -131,7 +131,7 @@ def test_rhs_call_ceiling_and_dense_agrees(props):
     t, s, v, tb = ramp_forcing()
     band = solve_crack_hotspot(props, t, s, v, tb, integrator="band")
     dense = solve_crack_hotspot(props, t, s, v, tb, integrator="dense")
-    assert band.nfev < 2500 and band.njev < 120 and band.steps < 1800
+    assert band.nfev < 2500 and band.njev < 120 and band.steps is None
     assert band.rhs_calls < band.nfev + 6 * band.njev
     assert dense.runaway_s == pytest.approx(band.runaway_s, rel=1e-9)
 

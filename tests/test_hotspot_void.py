@@ -75,4 +75,4 @@ def test_void_temperature_converges_with_mesh(props):
 def test_void_rhs_call_ceiling(props):
     t, f, fdot, Y = collapse(props)
     res = solve_void_hotspot(props, t, f, fdot, Y, np.zeros_like(t))
-    assert res.nfev < 800 and res.steps < 600
+    assert res.nfev < 400 and res.njev < 15

@@ -47,6 +47,8 @@ BASE = -1
 CELL_FIELDS = ("eps_zz", "eps_rr", "sigma_zz", "sigma_rr", "pressure", "von_mises", "p_w", "Y_M",
                "damage", "crack_radius", "T_bulk", "z")
 NODE_FIELDS = ("v", "w", "tau_wall")
+#: default sampling interval of the column's histories [s]
+COLUMN_SAMPLE_INTERVAL = 0.05e-6
 #: the cell fields sampled from the material's info
 INFO_FIELDS = ("Y_M", "damage", "crack_radius", "T_bulk")
 
@@ -650,8 +652,9 @@ def _contact_end(times: list[float], force: list[float], releases: list[float]) 
 
 def simulate_column(params: Parameters, velocity: float, model: Any = None, *, cells: int = 40,
                     duration: float = 300e-6, rigid_pillars: bool = False, cfl: float = 0.8,
-                    sample_interval: float = 0.05e-6, solver: Solver | None = None,
-                    pillar_cells: int | None = None, one_pass: bool = True,
+                    sample_interval: float = COLUMN_SAMPLE_INTERVAL,
+                    solver: Solver | None = None, pillar_cells: int | None = None,
+                    one_pass: bool = True,
                     material_every: int = MATERIAL_EVERY) -> ColumnResult:
     """Run the drop-weight column from impact to ``duration`` (MODEL.md 9, ledger of section 10).
 

@@ -14,7 +14,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pbxmat.dropweight.column import ColumnResult, Solver, simulate_column
+from pbxmat.dropweight.column import (
+    COLUMN_SAMPLE_INTERVAL,
+    ColumnResult,
+    Solver,
+    simulate_column,
+)
 from pbxmat.dropweight.ledger import LEDGER_TERMS, closure_error, ledger_table
 from pbxmat.dropweight.points import (
     PointHistory,
@@ -112,7 +117,8 @@ def summarise(column: ColumnResult, histories: dict[str, PointHistory],
 
 def run_dropweight(params: Parameters, velocity: float, *, cells: int = 40,
                    duration: float = 300e-6, model: Any = None, solver: Solver | None = None,
-                   with_points: bool = True, **driver_options: Any) -> DropWeightRun:
+                   with_points: bool = True, sample_interval: float = COLUMN_SAMPLE_INTERVAL,
+                   **driver_options: Any) -> DropWeightRun:
     """Run the drop-weight test at one impact velocity (MODEL.md 9, 10).
 
     Parameters
@@ -129,11 +135,17 @@ def run_dropweight(params: Parameters, velocity: float, *, cells: int = 40,
         ``pbxmat.control.solve_strain_rate``).
     with_points : bool
         Integrate the points with the driver when it is available.
+    sample_interval : float
+        Sampling interval of the column's histories [s] (``simulate_column``).  The points take
+        the first sample at or after each multiple of their own interval (1 us), so a column
+        sampled at that interval gives them the same histories, bit for bit, for a tenth of
+        the column's cost less (what the critical-velocity search does); the default keeps
+        the column's fine histories for its tables and figures.
     **driver_options
         Passed to ``pbxmat.driver.run_point`` through ``integrate_points``.
     """
     column = simulate_column(params, velocity, model, cells=cells, duration=duration,
-                             solver=solver)
+                             solver=solver, sample_interval=sample_interval)
     histories = extract_point_histories(column, params)
     points = None
     if with_points:

@@ -69,7 +69,8 @@ class Event:
 
 @dataclass
 class Trajectory:
-    """Raw integrator output: state at the output times (and at a terminal event)."""
+    """Raw integrator output: state at the output times (and at a terminal event); ``steps``
+    counts the RK4 reference's steps (None for CVODE)."""
 
     t: np.ndarray
     states: np.ndarray
@@ -77,7 +78,7 @@ class Trajectory:
     stopped_by: str | None = None
     nfev: int = 0
     njev: int = 0
-    steps: int = 0
+    steps: int | None = 0
     rhs_calls: int = 0
 
 
@@ -245,16 +246,23 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
     t_end = float(t_out[-1])
     out_t = [float(t_out[0])]
     out_y = [np.array(state0, dtype=float)]
-    traj = Trajectory(t=np.empty(0), states=np.empty(0))
+    traj = Trajectory(t=np.empty(0), states=np.empty(0), steps=None)
     nfev_done = njev_done = 0
     res = solver.init_step(float(t_out[0]), np.array(state0, dtype=float))
+    # normal mode: CVODE steps on its own (never past t_end) and interpolates each output,
+    # returning early at a root (status 2).  The first call after a (re)start is one step
+    # towards t_end, so that CVODE sizes its first step from t_end and not from the next output
+    fresh = True
     j = 1
     while j < t_out.size:
-        res = solver.step(t_end, method="onestep", tstop=t_end)
+        if fresh:
+            res = solver.step(t_end, method="onestep", tstop=t_end)
+            fresh = False
+        else:
+            res = solver.step(float(t_out[j]), tstop=t_end)
         if not res.success:
             raise SolverError(f"CVODE: {res.message}", time_s=float(res.t), point=point,
                               variable="T")
-        traj.steps += 1
         t_now = float(res.t)
         while j < t_out.size and t_out[j] <= t_now:
             if t_out[j] == t_now:
@@ -288,6 +296,7 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
             nfev_done += res.nfev
             njev_done += res.njev
             res = solver.init_step(t_now, np.array(res.y, dtype=float))
+            fresh = True
     traj.t = np.array(out_t)
     traj.states = np.array(out_y)
     traj.nfev = nfev_done + int(res.nfev)

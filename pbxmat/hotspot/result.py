@@ -38,9 +38,11 @@ class HotspotResult:
     heat_in, heat_stored, heat_released : ndarray
         Heat delivered by the sources, heat stored (rho c_v (u - u(0)) integrated) and reaction
         heat released, since the start [J/m^2 for slabs (per face), J per void cell].
-    nfev, njev, steps : int
-        Right-hand-side calls counted by CVODE (4 per RK4 step), Jacobian evaluations and
-        internal steps of the integrator.
+    nfev, njev : int
+        Right-hand-side calls counted by CVODE (4 per RK4 step) and Jacobian evaluations.
+    steps : int or None
+        Internal steps of the RK4 reference; None for CVODE (its normal mode does not report
+        them).
     rhs_calls : int
         All right-hand-side calls, including those of the finite-difference Jacobians.
     states : ndarray
@@ -69,7 +71,7 @@ class HotspotResult:
     heat_released: np.ndarray
     nfev: int
     njev: int
-    steps: int
+    steps: int | None
     rhs_calls: int
     states: np.ndarray
     node_T: np.ndarray
