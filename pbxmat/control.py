@@ -10,8 +10,11 @@ the drop-weight column).  The stress rate is affine in D (the crack-speed law se
 rate through a first-order lag, docs/model.md), so one Newton step with the exact tangent of
 ``MaterialModel.tangent`` solves the control law to round-off and a second evaluation confirms
 it.  The terms of the state alone (``MaterialModel.state_terms``: EOS, plastic flow, crack
-growth, porosity, reaction) are computed once per solve; each evaluation costs only the
-strain-rate part (``MaterialModel.rates_at``).
+growth, porosity, reaction) are computed once per solve, and so is the tangent (it depends on
+the state alone); the first residual, at the guess, takes the stress rate alone
+(``MaterialModel.stress_rate_at``) and each later evaluation the strain-rate part of the rates
+(``MaterialModel.rates_at``), so a solve that takes its one Newton step evaluates the full
+rates once.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ def solve_strain_rate(model, y: np.ndarray, D_guess: np.ndarray, a: np.ndarray, 
 
     Parameters
     ----------
-    model : MaterialModel (``state_terms`` and ``rates_at``)
+    model : MaterialModel (``state_terms``, ``stress_rate_at``, ``rates_at`` and ``tangent``)
     y : (n, size) state
     D_guess : (n, 6) starting strain rate [1/s] (the previous solution is a good one)
     a, b : (n, 6) control coefficients (a [-], b [Pa] for spring control, 1 for strain control)
@@ -62,16 +65,23 @@ def solve_strain_rate(model, y: np.ndarray, D_guess: np.ndarray, a: np.ndarray, 
     strain_rows = a == 0.0
     D = np.where(strain_rows, g_dot / np.where(strain_rows, b, 1.0), D_guess)
     J = None
-    for _ in range(CONTROL_MAX_ITER):
-        ydot, info = model.rates_at(terms, D)
-        res = g_dot - (a * info["stress_rate"] + b * D)
-        scale = (np.abs(a) * (np.abs(info["stress_rate"])
-                              + info["A"][:, None] * np.max(np.abs(D), axis=1, keepdims=True))
+    ydot = info = None  # the first residual needs the stress rate alone
+    for it in range(CONTROL_MAX_ITER):
+        if it == 0:
+            stress_rate = model.stress_rate_at(terms, D)
+        else:
+            ydot, info = model.rates_at(terms, D)
+            stress_rate = info["stress_rate"]
+        res = g_dot - (a * stress_rate + b * D)
+        scale = (np.abs(a) * (np.abs(stress_rate)
+                              + terms["A"][:, None] * np.max(np.abs(D), axis=1, keepdims=True))
                  + np.abs(b * D) + np.abs(g_dot) + 1e-30)
         if (np.abs(res) <= CONTROL_RTOL * scale + 1e-300).all():
+            if info is None:
+                ydot, info = model.rates_at(terms, D)
             return D, ydot, info
         if J is None:
-            J = a[:, :, None] * model.tangent(info) + b[:, :, None] * np.eye(6)[None]
+            J = a[:, :, None] * model.tangent(terms) + b[:, :, None] * np.eye(6)[None]
         D = D + np.linalg.solve(J, res[:, :, None])[:, :, 0]
     ydot, info = model.rates_at(terms, D)
     res = g_dot - (a * info["stress_rate"] + b * D)

@@ -221,6 +221,36 @@ class MaterialModel:
     #: the working entries of ``state_terms`` that ``rates_at`` does not pass on in ``info``
     _WORKING = ("ydot0", "s_n", "lam_dot", "lam_a_dot", "dp_drho", "dp_df")
 
+    def _elastic_deviator_rate(self, st: dict[str, np.ndarray],
+                               D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """D' and the elastic deviatoric strain rate e* = D' - D'_p (n, 6) [1/s]."""
+        D_dev = deviator(D)
+        return D_dev, D_dev - deviator(st["D_p"])
+
+    def _volumetric_rates(self, st: dict[str, np.ndarray], D: np.ndarray
+                          ) -> tuple[np.ndarray, ...]:
+        """tr D [1/s], the stress power sigma : D [W/m^3], e_dot [J/(kg s)], rho_dot
+        [kg/(m^3 s)] and p_dot [Pa/s] (MODEL.md 5) at the strain rate D (n, 6)."""
+        rho = st["rho"]
+        tr_D = trace(D)
+        stress_power = double_dot(st["stress"], D)
+        e_dot = stress_power / rho + self.params.reaction.Q_r * st["lam_dot"]
+        rho_dot = -rho * tr_D
+        p_dot = st["dp_drho"] * rho_dot + st["dp_de"] * e_dot + st["dp_df"] * st["porosity_rate"]
+        return tr_D, stress_power, e_dot, rho_dot, p_dot
+
+    def stress_rate_at(self, st: dict[str, np.ndarray], D: np.ndarray) -> np.ndarray:
+        """The stress rate sigma_dot (n, 6) [Pa/s] at the strain rate D (n, 6) [1/s] from the
+        state's terms ``st``: ``rates_at(st, D)[1]["stress_rate"]`` bit for bit, at a third of
+        its cost (the control solve's first residual needs nothing else)."""
+        p = self.params
+        _, e_star = self._elastic_deviator_rate(st, D)
+        s_dot, _, _ = viscoelastic.deviatoric_stress_rate(
+            st["s_n"], e_star, st["crack_radius"], st["crack_rate"], self.G_n, self.r_n,
+            p.crack.a_cr)
+        p_dot = self._volumetric_rates(st, D)[-1]
+        return s_dot - p_dot[:, None] * NORMAL
+
     def rates_at(self, st: dict[str, np.ndarray],
                  D: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """``rates`` from the state's terms ``st`` (``state_terms``) for the strain rate D (n, 6)
@@ -233,21 +263,16 @@ class MaterialModel:
         n = D.shape[0]
         s, D_p, c, c_dot, rho = st["deviator"], st["D_p"], st["crack_radius"], st["crack_rate"], \
             st["rho"]
-        D_dev = deviator(D)
+        D_dev, e_star = self._elastic_deviator_rate(st, D)
         eps_dot_eff = np.sqrt(1.5 * np.maximum(double_dot(D_dev, D_dev), 0.0))
 
         # viscoelastic deviator (MODEL.md 2)
-        e_star = D_dev - deviator(D_p)
         s_n_dot, s_dot = viscoelastic.maxwell_rates(st["s_n"], e_star, c, c_dot, self.G_n,
                                                     self.r_n, p.crack.a_cr)
         W_cr_work = viscoelastic.crack_strain_power(s, s_dot, c, c_dot, self.G, p.crack.a_cr)
 
         # energy, density, pressure rate
-        tr_D = trace(D)
-        stress_power = double_dot(st["stress"], D)
-        e_dot = stress_power / rho + p.reaction.Q_r * st["lam_dot"]
-        rho_dot = -rho * tr_D
-        p_dot = st["dp_drho"] * rho_dot + st["dp_de"] * e_dot + st["dp_df"] * st["porosity_rate"]
+        tr_D, stress_power, e_dot, rho_dot, p_dot = self._volumetric_rates(st, D)
         sigma_dot = s_dot - p_dot[:, None] * NORMAL
 
         # bulk temperature (MODEL.md 8)
@@ -286,7 +311,8 @@ class MaterialModel:
 
     @staticmethod
     def tangent(info: dict[str, np.ndarray]) -> np.ndarray:
-        """d(sigma_dot)/dD, (n, 6, 6) [Pa]: exact, since sigma_dot is affine in D,
+        """d(sigma_dot)/dD, (n, 6, 6) [Pa], from the state's terms (``state_terms``, or the
+        ``info`` of ``rates_at``, which carries them): exact, since sigma_dot is affine in D,
 
         sigma_dot = A D' + I (rho dp/drho tr D - (dp/de) sigma:D / rho) + terms free of D.
         """

@@ -26,6 +26,28 @@ def damage(c: np.ndarray, a_cr: float) -> np.ndarray:
     return x / (1.0 + x)
 
 
+def deviatoric_stress_rate(
+    s_n: np.ndarray,
+    e_star: np.ndarray,
+    c: np.ndarray,
+    c_dot: np.ndarray,
+    G_n: np.ndarray,
+    r_n: np.ndarray,
+    a_cr: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rate of the total deviatoric stress, s_dot (n, 6) [Pa/s], alone.
+
+    Arguments as for :func:`maxwell_rates`.  Also returns the crack-growth term
+    3 x (c_dot/c) s (n, 6) [Pa/s] and x (n, 1) [-], which the element rates reuse.
+    """
+    G = G_n.sum()
+    s = s_n.sum(axis=1)
+    x = crack_compliance(c, a_cr)[:, None]
+    growth = 3.0 * x * (c_dot / c)[:, None] * s
+    relax = np.einsum("k,nkj->nj", r_n, s_n)
+    return (2.0 * G * e_star - relax - growth) / (1.0 + x), growth, x
+
+
 def maxwell_rates(
     s_n: np.ndarray,
     e_star: np.ndarray,
@@ -48,15 +70,10 @@ def maxwell_rates(
     Returns
     -------
     s_n_dot : (n, 5, 6) [Pa/s]
-    s_dot : (n, 6) [Pa/s], equal to s_n_dot.sum(axis=1)
+    s_dot : (n, 6) [Pa/s], equal to s_n_dot.sum(axis=1) (:func:`deviatoric_stress_rate`)
     """
-    G = G_n.sum()
-    s = s_n.sum(axis=1)
-    x = crack_compliance(c, a_cr)[:, None]
-    growth = 3.0 * x * (c_dot / c)[:, None] * s
-    relax = np.einsum("k,nkj->nj", r_n, s_n)
-    s_dot = (2.0 * G * e_star - relax - growth) / (1.0 + x)
-    share = (G_n / G)[None, :, None]
+    s_dot, growth, x = deviatoric_stress_rate(s_n, e_star, c, c_dot, G_n, r_n, a_cr)
+    share = (G_n / G_n.sum())[None, :, None]
     s_n_dot = (2.0 * G_n[None, :, None] * e_star[:, None, :] - r_n[None, :, None] * s_n
                - share * (growth + x * s_dot)[:, None, :])
     return s_n_dot, s_dot

@@ -318,6 +318,11 @@ def test_stress_rate_is_affine_in_the_strain_rate_with_the_exact_tangent(params)
     np.testing.assert_allclose(change, predicted, rtol=1e-9, atol=1e-9 * np.abs(change).max())
     ydot, info = model.rates(y, D2)
     np.testing.assert_array_equal(ydot, model.rates_at(terms, D2)[0])
+    # the stress rate alone, as the control solve's first residual takes it: bit for bit
+    for D in (D1, D2):
+        np.testing.assert_array_equal(model.stress_rate_at(terms, D),
+                                      model.rates_at(terms, D)[1]["stress_rate"])
+    np.testing.assert_array_equal(model.tangent(terms), model.tangent(info1))
 
 
 def test_control_solve_evaluates_the_state_terms_once(params):
@@ -326,11 +331,15 @@ def test_control_solve_evaluates_the_state_terms_once(params):
     from pbxmat.material import MaterialModel
 
     class Counting(MaterialModel):
-        calls = {"state_terms": 0, "rates_at": 0}
+        calls = {"state_terms": 0, "stress_rate_at": 0, "rates_at": 0}
 
         def state_terms(self, y, burning=False):
             self.calls["state_terms"] += 1
             return super().state_terms(y, burning)
+
+        def stress_rate_at(self, st, D):
+            self.calls["stress_rate_at"] += 1
+            return super().stress_rate_at(st, D)
 
         def rates_at(self, st, D):
             self.calls["rates_at"] += 1
@@ -341,7 +350,9 @@ def test_control_solve_evaluates_the_state_terms_once(params):
     a, b = ready_made("uniaxial-stress", 1e3, 0.04).coefficients()
     g_dot = np.where(a == 0.0, -1e3, 0.0)[None]
     D, _, info = solve_strain_rate(model, y, np.zeros((1, 6)), a[None], b[None], g_dot)
-    assert model.calls["state_terms"] == 1 and model.calls["rates_at"] <= 3
+    # the guess's residual from the stress rate alone, one Newton step (the stress rate is
+    # affine in D), the full rates once at the solution, where the residual is confirmed
+    assert model.calls == {"state_terms": 1, "stress_rate_at": 1, "rates_at": 1}
     assert abs(D[0, 2] + 1e3) < 1e-9 and np.abs(info["stress_rate"][0, [0, 1, 3, 4, 5]]).max() \
         < 1e-6 * np.abs(info["stress_rate"]).max()
 

@@ -1,8 +1,8 @@
 """Isotropic linear-elastic tablet: the material of the analytic checks (MODEL.md 9 "Checks").
 
 It follows the protocol of ``pbxmat.material.MaterialModel`` (``layout.size``,
-``initial_state``, ``stress``, ``strain``, ``state_terms``, ``rates_at``, ``rates``,
-``tangent``) so the column runs with either, and it
+``initial_state``, ``stress``, ``strain``, ``state_terms``, ``stress_rate_at``, ``rates_at``,
+``rates``, ``tangent``) so the column runs with either, and it
 solves the mixed strain/stress control exactly (it is linear), with the signature of
 ``pbxmat.control.solve_strain_rate``.  State per cell: the small strain tensor in Voigt order
 xx yy zz yz xz xy (tensor shear components).
@@ -75,6 +75,10 @@ class ElasticTablet:
     def state_terms(self, y: Array) -> dict[str, Array]:
         """The terms of the state alone (protocol of ``MaterialModel.state_terms``): the stress."""
         return {"stress": self.stress(y)}
+
+    def stress_rate_at(self, terms: dict[str, Array], D: Array) -> Array:
+        """Stress rate C : D (n, 6) [Pa/s] (protocol of ``MaterialModel.stress_rate_at``)."""
+        return D @ self.C
 
     def rates_at(self, terms: dict[str, Array], D: Array) -> tuple[Array, dict[str, Array]]:
         """State rate and the info arrays of the material protocol for strain rate D (n, 6)
