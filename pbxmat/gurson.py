@@ -52,13 +52,11 @@ def flow_stress(sigma_e: np.ndarray, p: np.ndarray, f: np.ndarray, q1: float, q2
     """Matrix flow stress: the Y > 0 with Phi(sigma, Y) = 0 [Pa] (0 for a zero stress).
 
     Phi decreases and is convex in Y, so Newton's method from a lower bound converges
-    monotonically.  The lower bound is the larger of the volumetric one-term root and the root
-    of the quadratic bound cosh x >= 1 + x^2 / 2, Y^2 = (sigma_e^2 + q1 f a^2) / (1 + q3 f^2 -
-    2 q1 f) with a = 3 q2 |p| / 2, which also bounds the deviatoric one-term root from above.
+    monotonically.  The lower bound is the larger of the two one-term roots.
     """
     a = 1.5 * q2 * np.abs(p)
     rhs = 1.0 + q3 * f**2
-    lo_dev = np.sqrt((sigma_e**2 + q1 * f * a**2) / np.maximum(rhs - 2.0 * q1 * f, 1e-12))
+    lo_dev = sigma_e / np.sqrt(np.maximum(rhs - 2.0 * q1 * f, 1e-12))
     porous = f > 0.0
     arg = np.maximum(rhs / np.where(porous, 2.0 * q1 * f, 1.0), 1.0)
     acosh = np.arccosh(arg)
