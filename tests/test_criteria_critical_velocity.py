@@ -186,3 +186,15 @@ def test_evaluation_from_tablet_verdict():
     assert ev == Evaluation(6.3, True, 7e-5, "E", "wall")
     assert ev.payload == {"k": 1}
     assert ev.describe() == "ignites (first at E, 70 us)"
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_planned_evaluations_bound_every_search_and_are_reached(workers):
+    """Brute force over thresholds across the bracket: no search makes more evaluations than
+    ``planned_evaluations`` (the progress bar's first total) and some make exactly that many."""
+    plan = planned_evaluations(1.0, 12.0, 0.05, workers)
+    counts = [critical_velocity(Threshold(v_c), 1.0, 12.0, 0.05, M, workers=workers,
+                                progress=False).n_evaluated
+              for v_c in (1.01, 3.2, 5.5, 6.5, 8.0, 10.4, 11.99)]
+    assert max(counts) == plan
+    assert min(counts) == (plan if workers == 1 else plan - workers)

@@ -138,9 +138,10 @@ def run_dropweight(params: Parameters, velocity: float, *, cells: int = 40,
     sample_interval : float
         Sampling interval of the column's histories [s] (``simulate_column``).  The points take
         the first sample at or after each multiple of their own interval (1 us), so a column
-        sampled at that interval gives them the same histories, bit for bit, for a tenth of
-        the column's cost less (what the critical-velocity search does); the default keeps
-        the column's fine histories for its tables and figures.
+        sampled at that interval gives them the same histories, bit for bit, at 0.83-0.94 of
+        the column's cost (what the critical-velocity search and the sweep do; docs/
+        dropweight.md "Performance"); the default keeps the column's fine histories for its
+        tables and figures.
     **driver_options
         Passed to ``pbxmat.driver.run_point`` through ``integrate_points``.
     """
