@@ -26,15 +26,9 @@ def damage(c: np.ndarray, a_cr: float) -> np.ndarray:
     return x / (1.0 + x)
 
 
-def deviatoric_stress_rate(
-    s_n: np.ndarray,
-    e_star: np.ndarray,
-    c: np.ndarray,
-    c_dot: np.ndarray,
-    G_n: np.ndarray,
-    r_n: np.ndarray,
-    a_cr: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def deviatoric_stress_rate(s_n: np.ndarray, e_star: np.ndarray, c: np.ndarray,
+                           c_dot: np.ndarray, G_n: np.ndarray, r_n: np.ndarray,
+                           a_cr: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The rate of the total deviatoric stress, s_dot (n, 6) [Pa/s], alone.
 
     Arguments as for :func:`maxwell_rates`.  Also returns the crack-growth term
@@ -48,15 +42,8 @@ def deviatoric_stress_rate(
     return (2.0 * G * e_star - relax - growth) / (1.0 + x), growth, x
 
 
-def maxwell_rates(
-    s_n: np.ndarray,
-    e_star: np.ndarray,
-    c: np.ndarray,
-    c_dot: np.ndarray,
-    G_n: np.ndarray,
-    r_n: np.ndarray,
-    a_cr: float,
-) -> tuple[np.ndarray, np.ndarray]:
+def maxwell_rates(s_n: np.ndarray, e_star: np.ndarray, c: np.ndarray, c_dot: np.ndarray,
+                  G_n: np.ndarray, r_n: np.ndarray, a_cr: float) -> tuple[np.ndarray, np.ndarray]:
     """Rates of the Maxwell element stresses and of their sum.
 
     Parameters
