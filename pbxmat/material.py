@@ -241,8 +241,8 @@ class MaterialModel:
 
     def stress_rate_at(self, st: dict[str, np.ndarray], D: np.ndarray) -> np.ndarray:
         """The stress rate sigma_dot (n, 6) [Pa/s] at the strain rate D (n, 6) [1/s] from the
-        state's terms ``st``: ``rates_at(st, D)[1]["stress_rate"]`` bit for bit, at a third of
-        its cost (the control solve's first residual needs nothing else)."""
+        state's terms ``st``: ``rates_at(st, D)[1]["stress_rate"]`` bit for bit, at about a
+        third of its cost (the control solve's first residual needs nothing else)."""
         p = self.params
         _, e_star = self._elastic_deviator_rate(st, D)
         s_dot, _, _ = viscoelastic.deviatoric_stress_rate(

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from criteria.dropweight import DropWeightEvaluator, evaluation_of_run
 from pbxmat.dropweight.column import simulate_column
 from pbxmat.dropweight.elastic import ElasticTablet, solve_elastic_control
 from pbxmat.dropweight.friction import tau_face
@@ -12,6 +13,7 @@ from pbxmat.dropweight.points import (
     integrate_points,
     point_input_table,
 )
+from pbxmat.dropweight.run import run_dropweight
 from pbxmat.parameters import load_parameters
 
 
@@ -112,9 +114,6 @@ def test_search_samples_the_column_at_the_point_interval_with_the_same_results(p
     """The critical-velocity evaluator samples the column every 1 us (not every 0.05 us): the
     points read the first sample at or after each microsecond either way, so their histories,
     hot spots and verdict are the same, bit for bit."""
-    from criteria.dropweight import DropWeightEvaluator, evaluation_of_run
-    from pbxmat.dropweight.run import run_dropweight
-
     evaluator = DropWeightEvaluator.from_parameters(params, cells=12, duration_s=40e-6)
     coarse = evaluator.run(8.0)
     fine = run_dropweight(params, 8.0, cells=12, duration=40e-6, burn=False)
