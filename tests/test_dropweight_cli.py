@@ -1,4 +1,5 @@
-"""The `pbxmat dropweight` command: outputs and user errors."""
+"""The `pbxmat dropweight` and `pbxmat critical-velocity` commands on small real runs: outputs and
+user errors."""
 
 import json
 
@@ -37,3 +38,19 @@ def test_bad_velocity_is_a_one_line_error(tmp_path):
     assert result.exit_code == 2
     assert "velocity" in result.output and len(result.output.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_critical_velocity_bracket_that_does_not_hold_is_one_line_exit_2_nothing_written(
+        tmp_path):
+    """A real (small) search whose bracket holds no igniting velocity: bisection runs the
+    midpoint, then the high end the bracket leans on, and stops with the bracket error."""
+    out = tmp_path / "cv"
+    r = CliRunner().invoke(main, ["critical-velocity", "--low", "1", "--high", "2",
+                                  "--workers", "1", "--cells", "8", "--duration", "20e-6",
+                                  "--out", str(out)])
+    assert r.exit_code == 2
+    assert r.stdout == ""
+    errors = [line for line in r.stderr.splitlines() if line.startswith("error")]
+    assert errors == ["error: high = 2 m/s does not ignite: raise the bracket"]
+    assert "v = 1.5 m/s does not ignite" in r.stderr  # the midpoint first (progress bar)
+    assert not out.exists()
