@@ -152,6 +152,33 @@ def test_dixon_mood_on_a_hand_worked_series():
     assert more.mu == pytest.approx(0.49)
 
 
+def test_dixon_mood_on_a_published_staircase():
+    """A published worked example: the up-and-down series of Gorla et al. (2017, Int. J. Appl.
+    Eng. Res. 12(21) 11306-11322, Table 9: single-tooth bending failure of gear steel 951, load
+    step d = 1 kN), as transcribed in the vignette of the R package upndown (A. P. Oron,
+    "Up-and-Down Basics", CRAN): loads 35 + (1, 0, 1, 2, 3, 4, 3, 2, 3, 2, 1, 0, 1, 2, 1) kN,
+    a failure ("go") where the next load is lower, and the last a failure.
+
+    Two published answers.  Gorla et al. report 36.63 kN from Dixon-Mood on the failures
+    (8 failures, y0 = 36, n = (3, 2, 2, 1): A = 9, mu = 36 + 9/8 - 1/2 = 36.625).  The
+    vignette prints 36.78571 from the package's dixonmood(), 'the formula as provided in the
+    original article' on the rarer event, the 7 survivals (y0 = 35, n = (2, 2, 2, 1): A = 9,
+    mu = 35 + 9/7 + 1/2)."""
+    loads = 35.0 + np.array([1, 0, 1, 2, 3, 4, 3, 2, 3, 2, 1, 0, 1, 2, 1], dtype=float)
+    failed = np.append(np.diff(loads) < 0.0, True)
+    assert int(failed.sum()) == 8
+    rarer = dixon_mood(loads, failed, 1.0)
+    assert (rarer.event, rarer.y0, rarer.N, rarer.A, rarer.B) == ("no-go", 35.0, 7, 9, 19)
+    assert round(rarer.mu, 5) == 36.78571
+    gorla = dixon_mood(loads, failed, 1.0, event="go")
+    assert (gorla.y0, gorla.N, gorla.A, gorla.B) == (36.0, 8, 9, 19)
+    assert gorla.mu == pytest.approx(36.625, abs=1e-12)  # published to two decimals: 36.63
+    # sigma = 1.620 d (M + 0.029), M = (8 * 19 - 81) / 64 = 71/64 (no published value)
+    assert gorla.sigma == pytest.approx(1.620 * (71 / 64 + 0.029), rel=1e-12)
+    with pytest.raises(ValueError, match="event"):
+        dixon_mood(loads, failed, 1.0, event="fail")
+
+
 def test_dixon_mood_approaches_the_truth_on_long_bruceton_series():
     """Dixon & Mood's large-sample approximation with d = sigma: over 20 series of 300 shots the
     mean estimate of mu lies within 0.06 sigma of the truth and of sigma within 12 %."""

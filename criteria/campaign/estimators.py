@@ -306,9 +306,10 @@ def fit(levels: Sequence[float], goes: Sequence[bool], link: str = "probit",
 class DixonMood:
     """The Bruceton analysis of Dixon & Mood (1948) on x = log10(h / 1 m).
 
-    With the less frequent event (goes or no-goes; the goes on a tie), levels counted i = 0, 1,
-    ... from the lowest level y0 where that event occurred, n_i its count at level i, N = sum
-    n_i, A = sum i n_i, B = sum i^2 n_i and M = (N B - A^2) / N^2:
+    With the less frequent event (goes or no-goes; the goes on a tie; or the event chosen by
+    ``dixon_mood(..., event=...)``), levels counted i = 0, 1, ... from the lowest level y0
+    where that event occurred, n_i its count at level i, N = sum n_i, A = sum i n_i,
+    B = sum i^2 n_i and M = (N B - A^2) / N^2:
 
         mu = y0 + d (A / N - 1/2)   (goes)     mu = y0 + d (A / N + 1/2)   (no-goes)
         sigma = 1.620 d (M + 0.029),  valid when M > 0.3 (Dixon & Mood's condition).
@@ -352,22 +353,34 @@ class DixonMood:
                 "sigma_valid": self.sigma_valid}
 
 
-def dixon_mood(levels: Sequence[float], goes: Sequence[bool], d: float) -> DixonMood:
+DIXON_MOOD_EVENTS = ("rarer", "go", "no-go")
+
+
+def dixon_mood(levels: Sequence[float], goes: Sequence[bool], d: float, *,
+               event: str = "rarer") -> DixonMood:
     """Dixon-Mood estimates of an up-and-down series on the levels y0 + i d (see
     :class:`DixonMood`).
+
+    ``event`` is the event analysed: "rarer" (Dixon & Mood's rule: the less frequent one, the
+    goes on a tie), or "go" / "no-go" to analyse that one whatever its count (as some
+    published analyses do).
 
     Raises
     ------
     NotIdentified
         If every shot gave the same result.
     ValueError
-        If a level is not on the grid of step ``d``.
+        If a level is not on the grid of step ``d``, or ``event`` is not one of
+        DIXON_MOOD_EVENTS.
     """
+    if event not in DIXON_MOOD_EVENTS:
+        raise ValueError(f"Dixon-Mood: event = {event!r}; allowed "
+                         f"{', '.join(DIXON_MOOD_EVENTS)}")
     x, y = _as_arrays(levels, goes)
     n_go = int(np.sum(y))
     if n_go in (0, len(y)):
         raise NotIdentified("Dixon-Mood: every shot gave the same result; no estimate")
-    use_goes = n_go <= len(y) - n_go
+    use_goes = n_go <= len(y) - n_go if event == "rarer" else event == "go"
     chosen = x[y] if use_goes else x[~y]
     y0 = float(chosen.min())
     steps = (chosen - y0) / d
