@@ -20,6 +20,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 
 def source_hash() -> str:
     """A hash of the source of the compiled kernels and of the numba version (16 hex digits)."""
@@ -53,12 +55,44 @@ def configure() -> Path:
     return Path(base)  # pragma: no cover - no writable place: numba compiles without a cache
 
 
+_SPECIALISED: dict[tuple[Any, ...], Callable[..., Any]] = {}
+
+
+def _type_key(value: Any) -> Any:
+    """What numba's type of ``value`` depends on, for arrays, tuples (named or not) and
+    Python or numpy scalars: dtype, ndim, layout, writeable and aligned flags for an array,
+    the class and its elements' keys for a tuple, the class for a scalar (an int beyond int64
+    keyed apart).  None for anything else (no shortcut)."""
+    if isinstance(value, np.ndarray):
+        f = value.flags
+        return (value.dtype.str, value.ndim, f.c_contiguous, f.f_contiguous, f.writeable,
+                f.aligned)
+    if isinstance(value, tuple):
+        keys = tuple(_type_key(v) for v in value)
+        return None if None in keys else (type(value), keys)
+    if isinstance(value, int) and not isinstance(value, bool):
+        return (int, -(2**63) <= value < 2**63)
+    if isinstance(value, (float, bool, np.generic)):
+        return type(value)
+    return None
+
+
 def specialised(kernel: Any, *example_args: Any) -> Callable[..., Any]:
     """The compiled version of the numba function ``kernel`` for the argument types of
     ``example_args`` (compiled now, or loaded from the cache).  Calling it skips numba's type
     dispatch, a few microseconds per call that a right-hand side called 10^4 times per
     evaluation feels; it must only be called with arguments of those types (a read-only array
-    where the example is read-only, as CVODE passes its state)."""
+    where the example is read-only, as CVODE passes its state).  The lookup itself is memoised
+    on a key of what the types depend on (``_type_key``), which is cheaper than numba's typeof
+    of the large named tuples of the kernels (about 0.15 ms per lookup, a hundred lookups per
+    drop-weight evaluation)."""
     import numba
 
-    return kernel.compile(tuple(numba.typeof(a) for a in example_args))
+    keys = tuple(_type_key(a) for a in example_args)
+    key = (kernel, keys) if None not in keys else None
+    if key is not None and (found := _SPECIALISED.get(key)) is not None:
+        return found
+    compiled = kernel.compile(tuple(numba.typeof(a) for a in example_args))
+    if key is not None:
+        _SPECIALISED[key] = compiled
+    return compiled

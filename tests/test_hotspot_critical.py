@@ -112,6 +112,26 @@ def test_runaway_onset_of_uniform_heating_matches_adiabatic_explosion_time(props
     assert again is not None and again.index == onset.index
 
 
+@pytest.mark.parametrize("second", [0.8, 1.3])
+def test_runaway_onset_is_the_brute_force_first_running_state(props, second):
+    """Against brute force (every output state restarted): friction that comes and goes twice
+    (sliding at 0.8 m/s for 40 us, then at ``second`` m/s from 100 to 160 us), so that the face
+    heats, cools and heats again.  At 0.8 m/s no state runs away (the envelope of the states
+    decides it), at 1.3 m/s the second heating does."""
+    t = np.linspace(0.0, 200e-6, 101)
+    speed = np.where(t < 40e-6, 0.8, 0.0) + np.where((t > 100e-6) & (t < 160e-6), second, 0.0)
+    res = solve_crack_hotspot(props, t, np.full_like(t, 75e6), speed, np.zeros_like(t))
+    running = [relax(props, res.mesh, res.states[i], horizon_s=1e-3).runaway
+               for i in range(res.t.size)]
+    onset = runaway_onset(props, res)
+    assert any(running) == (second > 1.0)
+    if any(running):
+        assert onset is not None and onset.index == running.index(True)
+        assert res.t[onset.index] > 100e-6
+    else:
+        assert onset is None
+
+
 def test_no_onset_for_a_mild_history(props):
     t = np.linspace(0.0, 100e-6, 51)
     res = solve_crack_hotspot(props, t, np.full_like(t, 0.25 * 50e6), np.full_like(t, 0.1),

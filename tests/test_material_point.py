@@ -397,9 +397,9 @@ def test_path_batch_rows_are_the_paths_targets_bit_for_bit():
              LoadingPath(t, {"zz": ("strain", rng.normal(size=t.size) * 1e-3)}, smooth=True),
              LoadingPath(t, {"yy": ("stress", rng.normal(size=t.size) * 1e8)})]
     batch = PathBatch(paths)
-    assert len(batch._groups) == 3
+    assert batch.groups == 3
     one_grid = PathBatch([paths[0], paths[2]])  # the drop-weight case: one grid, one evaluation
-    assert len(one_grid._groups) == 1
+    assert one_grid.groups == 1
     for s in rng.uniform(t[0], t[-1], 50):
         g, g_dot = one_grid.target(s)
         for i, path in enumerate((paths[0], paths[2])):

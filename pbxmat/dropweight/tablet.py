@@ -427,43 +427,6 @@ def invert(J: np.ndarray, inv: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True, inline="always")
-def _linear_step(kR: float, gap_strain: float, i: int, pressing: bool, eps_zz: float,
-                 dt: float, sigma: np.ndarray, eps: np.ndarray, m_T: np.ndarray,
-                 m_r0: np.ndarray, m_inv: np.ndarray, m_done: np.ndarray, a: np.ndarray,
-                 b: np.ndarray, target: np.ndarray, g_dot: np.ndarray, J: np.ndarray,
-                 D: np.ndarray, s1: np.ndarray, e1: np.ndarray) -> bool:
-    """(D, sigma1, eps1) of one step of cell i to eps_zz with sigma_dot = r0 + T D: the control
-    a (sigma + dt sigma_dot) + b (eps + dt D) = target holds exactly.  The inverse of a T + b I
-    (m_inv[branch, i]) is computed once per cell and sleeve branch in a macro step
-    (m_done[branch, i]).  False if it is singular.  a, b, target, g_dot, J are work arrays;
-    the arrays are indexed, not sliced (slices of arrays cost reference counting)."""
-    _controls_of(kR, gap_strain, pressing, a, b, target, eps_zz)
-    br = 1 if pressing else 0
-    if not m_done[br, i]:
-        for r in range(6):
-            for q in range(6):
-                J[r, q] = a[r] * m_T[i, r, q] + (b[r] if r == q else 0.0)
-        if not invert(J, m_inv[br, i]):
-            return False
-        m_done[br, i] = True
-    for k in range(6):
-        g_dot[k] = (target[k] - (a[k] * sigma[i, k] + b[k] * eps[i, k])) / dt \
-            - a[k] * m_r0[i, k]
-    for r in range(6):
-        acc = 0.0
-        for c in range(6):
-            acc += m_inv[br, i, r, c] * g_dot[c]
-        D[r] = acc
-    for r in range(6):
-        acc = m_r0[i, r]
-        for c in range(6):
-            acc += m_T[i, r, c] * D[c]
-        s1[r] = sigma[i, r] + dt * acc
-        e1[r] = eps[i, r] + dt * D[r]
-    return True
-
-
 @njit(cache=True)
 def _close_macro(s: TabletSetup, t: TabletState, time: float) -> None:
     """Update the material over the macro step: one forward-Euler step from its start state with
@@ -499,7 +462,15 @@ def _close_macro(s: TabletSetup, t: TabletState, time: float) -> None:
 def _predict(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, time: float,
              work: np.ndarray, diss: np.ndarray) -> None:
     """One step of the open macro step (the rates info stays the start state's until it
-    closes)."""
+    closes).
+
+    Per cell, (D, sigma1, eps1) of the step to eps_zz with sigma_dot = r0 + T D: the control
+    a (sigma + dt sigma_dot) + b (eps + dt D) = target holds exactly.  The inverse of a T + b I
+    (m_inv[branch, i]) is computed once per cell and sleeve branch in a macro step
+    (m_done[branch, i]).  A step whose end state contradicts its sleeve branch is redone on
+    the other branch.  The cell's step is written out in the loop, its arrays indexed rather
+    than sliced or passed to a helper: both cost reference counting on every cell and step
+    (about a tenth of an evaluation when the step was a helper)."""
     n = eps_zz.size
     kR, gap = s.kR, s.gap_strain
     sigma, eps, Dt, m_T, m_r0, m_inv, m_done, m_diss = (t.sigma, t.eps, t.D, t.m_T, t.m_r0,
@@ -510,11 +481,36 @@ def _predict(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, time
     e1 = np.empty(6)
     for i in range(n):
         pressing = eps[i, 0] > gap
-        ok = _linear_step(kR, gap, i, pressing, eps_zz[i], dt, sigma, eps, m_T, m_r0, m_inv,
-                          m_done, a, b, target, g_dot, J, D, s1, e1)
-        if ok and (e1[0] < gap if pressing else e1[0] > gap):
-            ok = _linear_step(kR, gap, i, not pressing, eps_zz[i], dt, sigma, eps, m_T, m_r0,
-                              m_inv, m_done, a, b, target, g_dot, J, D, s1, e1)
+        ok = True
+        for attempt in range(2):
+            _controls_of(kR, gap, pressing, a, b, target, eps_zz[i])
+            br = 1 if pressing else 0
+            if not m_done[br, i]:
+                for r in range(6):
+                    for q in range(6):
+                        J[r, q] = a[r] * m_T[i, r, q] + (b[r] if r == q else 0.0)
+                if not invert(J, m_inv[br, i]):
+                    ok = False
+                    break
+                m_done[br, i] = True
+            for k in range(6):
+                g_dot[k] = (target[k] - (a[k] * sigma[i, k] + b[k] * eps[i, k])) / dt \
+                    - a[k] * m_r0[i, k]
+            for r in range(6):
+                acc = 0.0
+                for c in range(6):
+                    acc += m_inv[br, i, r, c] * g_dot[c]
+                D[r] = acc
+            for r in range(6):
+                acc = m_r0[i, r]
+                for c in range(6):
+                    acc += m_T[i, r, c] * D[c]
+                s1[r] = sigma[i, r] + dt * acc
+                e1[r] = eps[i, r] + dt * D[r]
+            if attempt == 0 and (e1[0] < gap if pressing else e1[0] > gap):
+                pressing = not pressing
+            else:
+                break
         if not ok:
             t.err[0], t.err[1], t.err[2] = CONTROL_FAILED, i, time
             return

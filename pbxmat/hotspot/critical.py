@@ -37,6 +37,7 @@ from pbxmat.hotspot.conduction import (
     integrate_cvode,
     no_source,
 )
+from pbxmat.hotspot.kinetics import MELT_WIDTH_K, temperature
 from pbxmat.hotspot.mesh import FVMesh, graded_nodes
 from pbxmat.hotspot.properties import HotspotProperties
 from pbxmat.hotspot.result import HotspotResult
@@ -156,15 +157,15 @@ def relax(props: HotspotProperties, mesh: FVMesh, state0: np.ndarray, *, r_in3: 
     RelaxOutcome
     """
     T_run = props.T_runaway if threshold_K is None else threshold_K
-    system = HeatSystem(props, mesh, no_source(mesh, r_in3), fixed_last=fixed_last,
-                        depletion=depletion)
-    u0, _ = system.split(state0)
-    T_start = float(system.temperature(u0).max())
+    # decided before any system is built: most restarts of a runaway-onset search end here
+    T_start = float(temperature(props, state0[0:-1:2], MELT_WIDTH_K).max())
     if T_start >= T_run:
         return RelaxOutcome(True, 0.0, 0)
     if props.Z * props.Q_r == 0.0 or _adiabatic_time_bound(props, T_start, T_run) > horizon_s:
         return RelaxOutcome(False, 0.0, 0)
 
+    system = HeatSystem(props, mesh, no_source(mesh, r_in3), fixed_last=fixed_last,
+                        depletion=depletion, melt_width=MELT_WIDTH_K)
     events = [Event("runaway", HOTTEST, T_run, terminal=True),
               Event("quench", QUENCH, T_run, terminal=True, horizon=horizon_s)]
     traj = integrate_cvode(system, state0, np.array([0.0, horizon_s]), rtol=rtol,
@@ -384,10 +385,14 @@ def runaway_onset(props: HotspotProperties, result: HotspotResult, *, horizon_s:
     nowhere higher (within ``tol_K``) than those of a state known not to run away cannot run away
     either ("dominated"; enthalpy rather than temperature, so a melted node counts as hotter than
     a solid one at T_m).
-    Search: (1) find a running state: the last one, else repeatedly the hottest state not yet
-    dominated; (2) bisection between the start and that state; (3) every earlier state that is
-    neither dominated nor restarted is restarted, in order, and the first that runs away wins.
-    For a history that heats monotonically (2) costs about log2(len(t)) restarts and (3) none.
+    Search: (1) find a running state: the last one; else, on a fixed geometry (a slab, or a
+    sphere whose inner radius never changed), the envelope of the undominated states (node by
+    node the highest enthalpy and the lowest reaction progress), which dominates them all: if it
+    does not run away, no state does; else repeatedly the hottest state not yet dominated;
+    (2) bisection between the start and that state; (3) every earlier state that is neither
+    dominated nor restarted is restarted, in order, and the first that runs away wins.
+    For a history that heats monotonically (2) costs about log2(len(t)) restarts and (3) none;
+    a history without an onset costs one or two restarts when its envelope is decided.
 
     Parameters
     ----------
@@ -418,6 +423,18 @@ def runaway_onset(props: HotspotProperties, result: HotspotResult, *, horizon_s:
 
     last = result.t.size - 1
     first = last if runs(last) else None
+    envelopes = 0
+    if first is None and np.all(result.r_in3 == result.r_in3[0]):
+        open_ = np.nonzero(~dominated)[0]
+        if open_.size == 0:
+            return None
+        envelope = result.states[open_[0]].copy()
+        envelope[0:-1:2] = u[open_].max(axis=0)
+        envelope[1:-1:2] = result.states[open_, 1:-1:2].min(axis=0)
+        envelopes = 1
+        if not relax(props, result.mesh, envelope, r_in3=float(result.r_in3[0]),
+                     horizon_s=horizon_s).runaway:
+            return None
     while first is None:
         open_ = np.nonzero(~dominated)[0]
         if open_.size == 0:
@@ -436,7 +453,7 @@ def runaway_onset(props: HotspotProperties, result: HotspotResult, *, horizon_s:
         if not dominated[j] and j not in known and runs(j):
             first = j
             break
-    return _onset(props, result, first, len(known))
+    return _onset(props, result, first, len(known) + envelopes)
 
 
 def _onset(props: HotspotProperties, result: HotspotResult, i: int,

@@ -33,10 +33,11 @@ import sksundae as sun
 from numba import njit
 
 from pbxmat.errors import InputError, SolverError
+from pbxmat.kernel_cache import specialised
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
 from pbxmat.material.state import INFO_SIZE, S_C, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
-from pbxmat.point.loading import LoadingPath, PathBatch
+from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
 from pbxmat.sundials_output import counted
 
 DEFAULT_RTOL = 1e-6
@@ -77,14 +78,16 @@ def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction:
 
 
 @njit(cache=True)
-def batch_rates(y: np.ndarray, yp: np.ndarray, g: np.ndarray, g_dot: np.ndarray,
+def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.ndarray,
                 A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
-                burning: np.ndarray, K: MaterialConstants, D: np.ndarray,
-                info: np.ndarray) -> tuple[int, int, float, float]:
-    """Right-hand side yp of n points (flat vectors of n * STATE_SIZE): each point's control
-    solved from its last strain rate D (n, 6), updated in place; ``info`` (n, INFO_SIZE) gets
-    the points' derived quantities.  Returns the first failed point (or -1) and its status, as
-    ``pbxmat.point.control.solve_rows``."""
+                burning: np.ndarray, K: MaterialConstants, D: np.ndarray, info: np.ndarray,
+                g: np.ndarray, g_dot: np.ndarray) -> tuple[int, int, float, float]:
+    """Right-hand side yp at time t [s] of n points (flat vectors of n * STATE_SIZE) on their
+    paths (``imposed_values`` with ``left``, into the scratch g, g_dot (n, 6)): each point's
+    control solved from its last strain rate D (n, 6), updated in place; ``info``
+    (n, INFO_SIZE) gets the points' derived quantities.  Returns the first failed point (or
+    -1) and its status, as ``pbxmat.point.control.solve_rows``."""
+    imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     gi = np.empty(6)
     gdi = np.empty(6)
@@ -99,16 +102,18 @@ def batch_rates(y: np.ndarray, yp: np.ndarray, g: np.ndarray, g_dot: np.ndarray,
 
 
 @njit(cache=True)
-def batch_jacobian(y: np.ndarray, JJ: np.ndarray, g: np.ndarray, g_dot: np.ndarray,
+def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: np.ndarray,
                    A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                    burning: np.ndarray, K: MaterialConstants, D: np.ndarray,
-                   typical: np.ndarray, increment: float) -> tuple[int, int, float, float]:
+                   typical: np.ndarray, increment: float, g: np.ndarray,
+                   g_dot: np.ndarray) -> tuple[int, int, float, float]:
     """Block-diagonal difference-quotient Jacobian JJ[i, j] = dyp_i / dy_j of ``batch_rates``.
 
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
     increment * max(|y_j|, typical_j)) are solved from the point's current strain rate; the
     unperturbed rates come from the same start, so that the difference sees no control
     round-off of another start."""
+    imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     JJ[:, :] = 0.0
     gi = np.empty(6)
@@ -146,7 +151,6 @@ class _BatchRHS:
                  drift_time: float, typical: np.ndarray, names: list[str] | None = None) -> None:
         self.model = model
         self.constants = model.constants
-        self.batch = PathBatch(paths)
         self.n = len(paths)
         self.size = model.layout.size
         coeff = [p.coefficients() for p in paths]
@@ -165,37 +169,51 @@ class _BatchRHS:
         #: (size,) the state's scale for the Jacobian increments (atol / rtol)
         self.typical = typical
         self.names = names or [f"point {i}" for i in range(self.n)]
+        self.paths = PathBatch(paths).arrays
+        g, g_dot = np.empty((self.n, 6)), np.empty((self.n, 6))  # the kernels' scratch
+        self._rate_args = (self.a, self.b, self.traction, self.drift_time, self.burning,
+                           self.constants, self.D, self.info, g, g_dot)
+        self._jacobian_args = (self.a, self.b, self.traction, self.drift_time, self.burning,
+                               self.constants, self.D, self.typical, JACOBIAN_INCREMENT, g,
+                               g_dot)
+        # the kernels specialised to CVODE's arguments (its state read-only, the output and
+        # the Jacobian writable), skipping numba's type dispatch on every call
+        state = np.zeros(self.n * self.size)
+        state.setflags(write=False)
+        self._cvode_rates = specialised(batch_rates, 0.0, False, self.paths, state,
+                                        np.zeros(self.n * self.size), *self._rate_args)
+        self._cvode_jacobian = specialised(batch_jacobian, 0.0, False, self.paths, state,
+                                           np.zeros((self.n * self.size,) * 2),
+                                           *self._jacobian_args)
 
     def _raise(self, t: float, row: int, status: int, res: float, rel: float) -> None:
         raise_control_failure(row, status, res, rel, point=self.names[row], time_s=t)
 
+    def _left(self, t: float) -> bool:
+        return self.stop is not None and t >= self.stop
+
     def evaluate(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, Info]:
         """Strain rates (n, 6), state rates (n, size) and derived quantities at (t, y)."""
-        g, g_dot = self.batch.target(t, self.stop)
         yp = np.empty(self.n * self.size)
-        row, status, res, rel = batch_rates(np.ascontiguousarray(y, dtype=float), yp, g, g_dot,
-                                            self.a, self.b, self.traction, self.drift_time,
-                                            self.burning, self.constants, self.D, self.info)
+        row, status, res, rel = batch_rates(t, self._left(t), self.paths,
+                                            np.ascontiguousarray(y, dtype=float), yp,
+                                            *self._rate_args)
         if row >= 0:
             self._raise(t, row, status, res, rel)
         return self.D.copy(), yp.reshape(self.n, self.size), Info(self.info.copy())
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
         self.nfev += 1
-        g, g_dot = self.batch.target(t, self.stop)
-        row, status, res, rel = batch_rates(y, yp, g, g_dot, self.a, self.b, self.traction,
-                                            self.drift_time, self.burning, self.constants,
-                                            self.D, self.info)
+        row, status, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
+                                                  *self._rate_args)
         if row >= 0:
             self._raise(t, row, status, res, rel)
 
     def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, JJ: np.ndarray) -> None:
         """Block-diagonal difference-quotient Jacobian (CVODE jacfn; ``batch_jacobian``)."""
         self.njev += 1
-        g, g_dot = self.batch.target(t, self.stop)
-        row, status, res, rel = batch_jacobian(y, JJ, g, g_dot, self.a, self.b, self.traction,
-                                               self.drift_time, self.burning, self.constants,
-                                               self.D, self.typical, JACOBIAN_INCREMENT)
+        row, status, res, rel = self._cvode_jacobian(t, self._left(t), self.paths, y, JJ,
+                                                     *self._jacobian_args)
         if row >= 0:
             self._raise(t, row, status, res, rel)
 

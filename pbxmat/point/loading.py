@@ -28,12 +28,13 @@ convention is tension positive, so compression comes out negative):
 
 from __future__ import annotations
 
-import bisect
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
+from numba import njit
 from scipy.interpolate import PchipInterpolator
 
 from pbxmat.errors import InputError
@@ -102,7 +103,6 @@ class LoadingPath:
         else:
             slope = np.diff(values, axis=0) / np.diff(self.time)[:, None]
             self._coef = np.stack([slope, values[:-1]])
-        self._knots = self.time.tolist()  # for bisect, far cheaper per call than searchsorted
 
     @property
     def duration(self) -> float:
@@ -134,13 +134,8 @@ class LoadingPath:
 
     def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Imposed values g(t) and rates g_dot(t), (6,) each (zeros for free components)."""
-        i = _interval(self._knots, t)
-        value, rate = _horner(self._coef[:, i], t - self._knots[i])
-        g = np.zeros(6)
-        g_dot = np.zeros(6)
-        g[self._rows] = value
-        g_dot[self._rows] = rate
-        return g, g_dot
+        g, g_dot = PathBatch([self]).target(t)
+        return g[0], g_dot[0]
 
     def breakpoints(self) -> np.ndarray:
         """Times where the imposed rate may jump (the nodes of a linear path)."""
@@ -200,30 +195,66 @@ class LoadingPath:
             raise InputError(f"{file.name}: {exc}") from None
 
 
-def _interval(knots: list[float], t: float, left: bool = False) -> int:
-    """Index of the interval of ``knots`` holding t (the end intervals extended); at a knot the
-    interval to its right, or with ``left`` the one to its left."""
-    i = (bisect.bisect_left if left else bisect.bisect_right)(knots, t) - 1
-    return min(max(i, 0), len(knots) - 2)
+class PathArrays(NamedTuple):
+    """A batch of paths as the compiled kernels read it, in G groups of paths on one time grid.
+
+    knots (G, K) the grids' times [s] (group k's first counts[k], the rest padding); counts (G,);
+    coef (G, P, K - 1, M, 6) per group, interval and member the polynomial coefficients of the
+    six components, highest power first (zero for a free component, and leading zeros for a
+    group of lower order than P, which leave Horner's scheme exact); members (G, M) the row of
+    each member in the batch (-1: padding)."""
+
+    knots: np.ndarray
+    counts: np.ndarray
+    coef: np.ndarray
+    members: np.ndarray
 
 
-def _horner(coef: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Value and derivative at offset h of the polynomials with coefficients ``coef``
-    (highest power first along axis 0), by Horner's scheme with the derivative alongside."""
-    value, rate = coef[0], np.zeros_like(coef[0])
-    for c in coef[1:]:
-        rate = rate * h + value
-        value = value * h + c
-    return value, rate
+@njit(cache=True)
+def _interval(knots: np.ndarray, n: int, t: float, left: bool) -> int:
+    """Index of the interval of knots[:n] holding t (the end intervals extended); at a knot the
+    interval to its right, or with ``left`` the one to its left (bisection)."""
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if knots[mid] < t or (not left and knots[mid] == t):
+            lo = mid + 1
+        else:
+            hi = mid
+    return min(max(lo - 1, 0), n - 2)
+
+
+@njit(cache=True)
+def imposed_values(t: float, left: bool, paths: PathArrays, g: np.ndarray,
+                   g_dot: np.ndarray) -> None:
+    """Imposed values g (n, 6) and rates g_dot (n, 6) of a batch of paths at time t [s]: the
+    interval polynomials and their derivatives by Horner's scheme (``left``: at a knot, the
+    interval to its left)."""
+    P = paths.coef.shape[1]
+    for k in range(paths.counts.size):
+        i = _interval(paths.knots[k], paths.counts[k], t, left)
+        h = t - paths.knots[k, i]
+        for j in range(paths.members.shape[1]):
+            row = paths.members[k, j]
+            if row < 0:
+                continue
+            for c in range(6):
+                value = paths.coef[k, 0, i, j, c]
+                rate = 0.0
+                for q in range(1, P):
+                    rate = rate * h + value
+                    value = value * h + paths.coef[k, q, i, j, c]
+                g[row, c] = value
+                g_dot[row, c] = rate
 
 
 class PathBatch:
     """Several loading paths evaluated together: ``target(t)`` gives (n, 6) arrays.
 
-    Paths on the same times with the same interpolant share one Horner evaluation of their
-    stacked coefficients (the drop-weight points: seven paths on one grid), so a batch costs
-    about as much as one path; each distinct grid is one such group.  Row i of the result is
-    ``paths[i].target(t)``, bit for bit.
+    Paths on the same times with the same interpolant form a group that shares the interval
+    search (the drop-weight points: seven paths on one grid, one group); each distinct grid is
+    another group.  ``arrays`` is the batch as the compiled kernels read it
+    (:class:`PathArrays`, :func:`imposed_values`).
     """
 
     def __init__(self, paths: list[LoadingPath]) -> None:
@@ -231,16 +262,26 @@ class PathBatch:
         keys: dict[tuple[bytes, int], list[int]] = {}
         for i, path in enumerate(paths):
             keys.setdefault((path.time.tobytes(), path._coef.shape[0]), []).append(i)
-        #: per group: its knots, its path indices and the coefficients
-        #: (order + 1, N - 1, members, 6) of all six components (zero where a path leaves a
-        #: component free)
-        self._groups: list[tuple[list[float], np.ndarray, np.ndarray]] = []
-        for members in keys.values():
-            first = paths[members[0]]
-            coef = np.zeros((*first._coef.shape[:2], len(members), 6))
-            for j, i in enumerate(members):
-                coef[:, :, j, paths[i]._rows] = paths[i]._coef
-            self._groups.append((first._knots, np.array(members), coef))
+        groups = list(keys.values())
+        #: number of groups
+        self.groups = len(groups)
+        K = max(paths[m[0]].time.size for m in groups)
+        P = max(paths[m[0]]._coef.shape[0] for m in groups)
+        M = max(len(m) for m in groups)
+        knots = np.zeros((len(groups), K))
+        counts = np.zeros(len(groups), dtype=np.int64)
+        coef = np.zeros((len(groups), P, K - 1, M, 6))
+        members = np.full((len(groups), M), -1, dtype=np.int64)
+        for k, group in enumerate(groups):
+            first = paths[group[0]]
+            n_k, p_k = first.time.size, first._coef.shape[0]
+            knots[k, :n_k] = first.time
+            counts[k] = n_k
+            members[k, :len(group)] = group
+            for j, i in enumerate(group):
+                block = coef[k, P - p_k:, :n_k - 1, j]  # a view: (p_k, n_k - 1, 6)
+                block[:, :, paths[i]._rows] = paths[i]._coef
+        self.arrays = PathArrays(knots, counts, coef, members)
 
     def target(self, t: float, stop: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Imposed values g(t) and rates g_dot(t) of every path, (n, 6) each.
@@ -249,16 +290,9 @@ class PathBatch:
         one of the interval left of it (a step that ends on a node of a linear path belongs to
         the interval before the node; elsewhere, and for PCHIP paths, both sides agree).
         """
-        left = stop is not None and t >= stop
-        if len(self._groups) == 1:
-            knots, _, coef = self._groups[0]
-            i = _interval(knots, t, left)
-            return _horner(coef[:, i], t - knots[i])
         g = np.empty((self.n, 6))
         g_dot = np.empty((self.n, 6))
-        for knots, members, coef in self._groups:
-            i = _interval(knots, t, left)
-            g[members], g_dot[members] = _horner(coef[:, i], t - knots[i])
+        imposed_values(t, stop is not None and t >= stop, self.arrays, g, g_dot)
         return g, g_dot
 
 
