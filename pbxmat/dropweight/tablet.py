@@ -438,20 +438,26 @@ def _close_macro(s: TabletSetup, t: TabletState, time: float) -> None:
     ydot = np.empty(STATE_SIZE)
     scratch = np.empty(INFO_SIZE)
     for i in range(n):
+        # the cell's rows, each viewed once (every view costs reference counting)
+        y, terms, info = t.y[i], t.terms[i], t.info[i]
         for k in range(6):
             D_mean[k] = (t.eps[i, k] - t.m_eps[i, k]) / elapsed
-        scratch[:] = t.terms[i]
-        _rates(s, t.y[i], scratch, D_mean, ydot)
+        scratch[:] = terms
+        _rates(s, y, scratch, D_mean, ydot)
         for k in range(STATE_SIZE):
-            t.y[i, k] += elapsed * ydot[k]
-        _terms(s, t.y[i], t.terms[i])
-        t.sigma[i] = t.terms[i, I_STRESS:I_STRESS + 6]
-        if not (_all_finite(t.sigma[i]) and _all_finite(t.y[i])):
+            y[k] += elapsed * ydot[k]
+        _terms(s, y, terms)
+        finite = True
+        for k in range(6):
+            t.sigma[i, k] = terms[I_STRESS + k]
+            finite = finite and math.isfinite(terms[I_STRESS + k])
+        if not (finite and _all_finite(y)):
             t.err[0], t.err[1], t.err[2] = NON_FINITE, i, time
             return
-        t.eps[i] = t.y[i, S_STRAIN:S_STRAIN + 6]
-        t.info[i] = t.terms[i]
-        _stress_rate_info(s, t.y[i], t.info[i], t.D[i])
+        for k in range(6):
+            t.eps[i, k] = y[S_STRAIN + k]
+        info[:] = terms
+        _stress_rate_info(s, y, info, t.D[i])
     t.count[INFO_CURRENT] = 1
     t.count[INFO_VERSION] += 1
     t.count[UPDATES] += 1
