@@ -55,6 +55,14 @@ def configure() -> Path:
     return Path(base)  # pragma: no cover - no writable place: numba compiles without a cache
 
 
+def cvode_state(size: int) -> np.ndarray:
+    """An example of the state array CVODE passes to its callbacks (float64, read-only), for
+    :func:`specialised`."""
+    state = np.zeros(size)
+    state.setflags(write=False)
+    return state
+
+
 _SPECIALISED: dict[tuple[Any, ...], Callable[..., Any]] = {}
 
 

@@ -36,7 +36,7 @@ from pbxmat.hotspot.forcing import PiecewiseLinear
 from pbxmat.hotspot.kinetics import MELT_WIDTH_K, enthalpy, temperature, temperature_of
 from pbxmat.hotspot.mesh import FVMesh
 from pbxmat.hotspot.properties import HotspotProperties
-from pbxmat.kernel_cache import specialised
+from pbxmat.kernel_cache import cvode_state, specialised
 from pbxmat.material.thermal import arrhenius_rate
 from pbxmat.sundials_output import counted
 
@@ -428,17 +428,10 @@ def _event_arrays(events: Sequence[Event]) -> tuple[np.ndarray, ...]:
             np.array([ev.horizon for ev in events], dtype=float))
 
 
-def _cvode_state(size: int) -> np.ndarray:
-    """An example of the state array CVODE passes to its callbacks: float64, read-only."""
-    state = np.zeros(size)
-    state.setflags(write=False)
-    return state
-
-
 def _cvode_rhs(system: HeatSystem) -> Callable[[float, np.ndarray, np.ndarray], None]:
     """``system.rhs`` for CVODE: the same kernel, specialised to CVODE's argument types."""
     kernel, source = system.kernel, system.source
-    rhs = specialised(heat_rhs, 0.0, _cvode_state(system.size), np.zeros(system.size), kernel,
+    rhs = specialised(heat_rhs, 0.0, cvode_state(system.size), np.zeros(system.size), kernel,
                       source)
 
     def fn(t: float, state: np.ndarray, out: np.ndarray) -> None:
@@ -451,7 +444,7 @@ def _cvode_rhs(system: HeatSystem) -> Callable[[float, np.ndarray, np.ndarray], 
 def _event_function(system: HeatSystem, events: Sequence[Event]):
     kinds, levels, horizons = _event_arrays(events)
     kernel, c_v, Q_r = system.kernel, system.props.c_v, system.props.Q_r
-    values = specialised(heat_events, 0.0, _cvode_state(system.size), np.zeros(len(events)),
+    values = specialised(heat_events, 0.0, cvode_state(system.size), np.zeros(len(events)),
                          kernel, kinds, levels, horizons, c_v, Q_r)
 
     def fn(t: float, state: np.ndarray, out: np.ndarray) -> None:

@@ -33,7 +33,7 @@ import sksundae as sun
 from numba import njit
 
 from pbxmat.errors import InputError, SolverError
-from pbxmat.kernel_cache import specialised
+from pbxmat.kernel_cache import cvode_state, specialised
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
 from pbxmat.material.state import INFO_SIZE, S_C, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
@@ -178,8 +178,7 @@ class _BatchRHS:
                                g_dot)
         # the kernels specialised to CVODE's arguments (its state read-only, the output and
         # the Jacobian writable), skipping numba's type dispatch on every call
-        state = np.zeros(self.n * self.size)
-        state.setflags(write=False)
+        state = cvode_state(self.n * self.size)
         self._cvode_rates = specialised(batch_rates, 0.0, False, self.paths, state,
                                         np.zeros(self.n * self.size), *self._rate_args)
         self._cvode_jacobian = specialised(batch_jacobian, 0.0, False, self.paths, state,
