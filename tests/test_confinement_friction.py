@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from pbxmat.dropweight.column import simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.friction import shear_cap, wall_shear_bound
 from pbxmat.material import gurson
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.tensors import NORMAL, deviator, von_mises
 from pbxmat.parameters import load_parameters
 from pbxmat.point.driver import run_point, run_test

@@ -8,8 +8,8 @@ import pytest
 from scipy.integrate import solve_bvp
 
 from pbxmat.dropweight.apparatus import Apparatus, confined_modulus, sleeve_stiffness
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.errors import InputError
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.parameters import load_parameters
 
 

@@ -8,19 +8,13 @@ import pytest
 
 from pbxmat.dropweight.apparatus import Apparatus, confined_modulus
 from pbxmat.dropweight.column import simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
-from pbxmat.dropweight.tablet import (
-    MAX_SUBSTEPS,
-    NON_FINITE,
-    PBX,
-    TabletSetup,
-    new_tablet,
-    tablet_start,
-    tablet_step,
-)
+from pbxmat.dropweight.tablet import TabletSetup, new_tablet, tablet_start, tablet_step
 from pbxmat.errors import InputError, SolverError
+from pbxmat.kernel_status import NON_FINITE
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.state import STATE_LAYOUT
+from pbxmat.material.update import MAX_SUBSTEPS, make_material
 from pbxmat.parameters import load_parameters
 
 V = 4.5
@@ -199,19 +193,17 @@ def test_bad_settings_raise_input_error(params, kw, field):
 def test_a_non_finite_material_state_stops_with_its_cell_and_time(params, every):
     """The tablet update reports the first cell whose state turns non-finite, and when, in both
     update modes (the column turns the report into a SolverError naming cell and time)."""
-    model = MaterialModel(params)
-    setup = TabletSetup(PBX, model.constants, ElasticTablet(params).constants,
-                        1e11, 0.0, every, True)
-    y0 = model.initial_state(6)
-    tab = new_tablet(y0)
+    setup = TabletSetup(make_material(params), 1e11, 0.0, every, True)
+    tab = new_tablet(MaterialModel(params).initial_state(6))
     tablet_start(setup, tab)
-    tab.y[3, STATE_LAYOUT.start("rho")] = np.nan
+    err = tab.points.err
+    tab.points.y[3, STATE_LAYOUT.start("rho")] = np.nan
     work, diss = np.zeros(6), np.zeros((6, 3))
     for k in range(8):
         tablet_step(setup, tab, np.full(6, -1e-5 * (k + 1)), 1e-8, k * 1e-8, work, diss)
-        if tab.err[0]:
+        if err[0]:
             break
-    assert tab.err[0] == NON_FINITE and tab.err[1] == 3 and tab.err[2] >= 0.0
+    assert err[0] == NON_FINITE and err[1] == 3 and err[2] >= 0.0
 
 
 def test_runaway_material_rate_is_a_solver_error(params):
@@ -238,7 +230,7 @@ def test_the_lagged_states_stay_bounded_on_a_coarse_column(params, monkeypatch):
     report = column_module._raise_failure
 
     def keep_the_tablet(state, tablet):
-        seen["y"] = tablet.y.copy()
+        seen["y"] = tablet.points.y.copy()
         return report(state, tablet)
 
     monkeypatch.setattr(column_module, "_raise_failure", keep_the_tablet)

@@ -5,7 +5,6 @@ import pytest
 
 from criteria.dropweight import DropWeightEvaluator, evaluation_of_run
 from pbxmat.dropweight.column import simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.friction import tau_face
 from pbxmat.dropweight.points import (
     POINTS,
@@ -14,6 +13,7 @@ from pbxmat.dropweight.points import (
     point_input_table,
 )
 from pbxmat.dropweight.run import run_dropweight
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.parameters import load_parameters
 
 

@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 
 from pbxmat.dropweight.column import simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.points import extract_point_histories
 from pbxmat.dropweight.run import DropWeightRun, summarise, write_outputs
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.parameters import load_parameters
 
 

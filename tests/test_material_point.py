@@ -352,8 +352,8 @@ def test_control_solve_takes_one_newton_step(params):
     D = np.zeros(6)
     info = np.zeros(INFO_SIZE)
     ydot = np.empty_like(y)
-    status, steps, _, _ = solve_point(y, D, a, b, g_dot, g_dot, -1.0, False, model.constants,
-                                      info, ydot)
+    status, _, steps, _, _ = solve_point(y, D, a, b, g_dot, g_dot, -1.0, False,
+                                         model.constants, info, ydot)
     stress_rate = INFO_LAYOUT.view(info, "stress_rate")
     assert status == 0 and steps == 1
     assert abs(D[2] + 1e3) < 1e-9 and np.abs(stress_rate[[0, 1, 3, 4, 5]]).max() \

@@ -5,9 +5,9 @@ See docs/dropweight.md."""
 
 from pbxmat.dropweight.apparatus import Apparatus
 from pbxmat.dropweight.column import ColumnResult, simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.points import POINTS, PointHistory, extract_point_histories
 from pbxmat.dropweight.run import DropWeightRun, run_dropweight, write_outputs
+from pbxmat.material.elastic import ElasticTablet
 
 __all__ = [
     "POINTS",

@@ -46,19 +46,9 @@ from pbxmat.dropweight.chain import (
     pillar_energy,
     wall_friction_step,
 )
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.friction import face_friction_power, wall_shear_bound
 from pbxmat.dropweight.ledger import ledger_from_samples
 from pbxmat.dropweight.tablet import (
-    CONTROL_FAILED,
-    ELASTIC,
-    INFO_VERSION,
-    MAX_SUBSTEPS,
-    NON_FINITE,
-    PBX,
-    SUBSTEPS,
-    TOO_STIFF,
-    UPDATES,
     TabletSetup,
     TabletState,
     new_tablet,
@@ -66,6 +56,8 @@ from pbxmat.dropweight.tablet import (
     tablet_step,
 )
 from pbxmat.errors import InputError, SolverError
+from pbxmat.kernel_status import FRICTION_FAILED, SAMPLES_FULL
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.state import (
     I_C,
@@ -75,6 +67,14 @@ from pbxmat.material.state import (
     I_WAVE,
     I_YM,
     STATE_SIZE,
+)
+from pbxmat.material.update import (
+    INFO_VERSION,
+    SUBSTEPS,
+    UPDATES,
+    Points,
+    make_material,
+    raise_update_failure,
 )
 from pbxmat.parameters import Parameters
 
@@ -90,8 +90,6 @@ MAX_VELOCITY = 50.0
 MAX_DURATION = 5e-3
 #: default steps per material update of the multirate tablet update (docs/dropweight.md)
 MATERIAL_EVERY = 4
-#: error codes of a wall-friction update that did not converge and of a full sample buffer
-FRICTION_FAILED, SAMPLES_FULL = 3, 4
 #: columns of the raw energy samples: kinetic energies, pillar and sleeve energy, then the
 #: integrated terms (``LEDGER_INTEGRALS`` of pbxmat.dropweight.ledger)
 ENERGY_COLUMNS = ("KE_hammer", "KE_column", "E_el_pillars", "E_sleeve", "W_ve", "W_p", "W_cr",
@@ -236,7 +234,7 @@ def _sleeve_pressure(cs: ColumnSetup, eps_rr: float) -> float:
 
 
 @njit(cache=True)
-def _record(cs: ColumnSetup, c: Chain, tab: TabletState, st: ColumnState, time: float) -> None:
+def _record(cs: ColumnSetup, c: Chain, pts: Points, st: ColumnState, time: float) -> None:
     k = int(st.clock[_SAMPLES])
     if k > 0 and st.s_time[k - 1] == time:
         return  # already recorded (a stretch of the loop ended here)
@@ -249,15 +247,15 @@ def _record(cs: ColumnSetup, c: Chain, tab: TabletState, st: ColumnState, time: 
     st.s_time[k] = time
     E_sleeve = 0.0
     for j in range(n):
-        st.s_sigma[k, j] = tab.sigma[j]
-        st.s_eps[k, j] = tab.eps[j]
-        p_w = _sleeve_pressure(cs, tab.eps[j, 0])
+        st.s_sigma[k, j] = pts.sigma[j]
+        st.s_eps[k, j] = pts.eps[j]
+        p_w = _sleeve_pressure(cs, pts.eps[j, 0])
         st.s_p_w[k, j] = p_w
         E_sleeve += p_w * p_w
-        st.s_Y_M[k, j] = tab.info[j, I_YM]
-        st.s_damage[k, j] = tab.info[j, I_DAMAGE]
-        st.s_crack[k, j] = tab.info[j, I_C]
-        st.s_T_bulk[k, j] = tab.info[j, I_TB]
+        st.s_Y_M[k, j] = pts.info[j, I_YM]
+        st.s_damage[k, j] = pts.info[j, I_DAMAGE]
+        st.s_crack[k, j] = pts.info[j, I_C]
+        st.s_T_bulk[k, j] = pts.info[j, I_TB]
     for j in range(n + 1):
         st.s_v[k, j] = st.v[t0 + j]
         st.s_w[k, j] = st.w[t0 + j]
@@ -278,10 +276,10 @@ def _record(cs: ColumnSetup, c: Chain, tab: TabletState, st: ColumnState, time: 
 
 
 @njit(cache=True)
-def _wave_speed(tab: TabletState, rho: float) -> float:
+def _wave_speed(pts: Points, rho: float) -> float:
     top = 0.0
-    for j in range(tab.info.shape[0]):
-        top = max(top, tab.info[j, I_WAVE])
+    for j in range(pts.info.shape[0]):
+        top = max(top, pts.info[j, I_WAVE])
     return math.sqrt(top / rho)
 
 
@@ -290,12 +288,13 @@ def start_column(cs: ColumnSetup, c: Chain, ts: TabletSetup, tab: TabletState,
                  st: ColumnState, velocity: float) -> None:
     """The state at impact: the hammer at ``velocity`` [m/s] merged with the pillar (the tablet
     already started, ``tablet_start``)."""
+    pts = tab.points
     st.v[0] = velocity
     st.integrals[_W_CONTACT] += merge(c, 0, st.v)
-    forces(c, st.w, tab.sigma[:, 2], st.f)
+    forces(c, st.w, pts.sigma[:, 2], st.f)
     accelerations(c, st.f, st.w, 0.0, st.acc, st.lam)
-    st.clock[_C_TAB] = _wave_speed(tab, cs.rho_tab)
-    st.clock[_WAVE_VERSION] = tab.count[INFO_VERSION]
+    st.clock[_C_TAB] = _wave_speed(pts, cs.rho_tab)
+    st.clock[_WAVE_VERSION] = pts.count[INFO_VERSION]
 
 
 @njit(cache=True)
@@ -307,47 +306,48 @@ def advance_column(cs: ColumnSetup, c: Chain, ts: TabletSetup, tab: TabletState,
     n = c.cells
     t0 = c.t0
     eps_zz = np.empty(n)
+    pts = tab.points
     while True:
         time = st.clock[_TIME]
         if time >= st.clock[_NEXT_SAMPLE] - 1e-15:
-            _record(cs, c, tab, st, time)
+            _record(cs, c, pts, st, time)
             st.clock[_NEXT_SAMPLE] += cs.sample_interval
         if time >= cs.duration or time >= t_stop or st.clock[_ERR] != 0.0:
             return
-        if tab.count[INFO_VERSION] != st.clock[_WAVE_VERSION]:
-            st.clock[_WAVE_VERSION] = tab.count[INFO_VERSION]
-            st.clock[_C_TAB] = _wave_speed(tab, cs.rho_tab)
+        if pts.count[INFO_VERSION] != st.clock[_WAVE_VERSION]:
+            st.clock[_WAVE_VERSION] = pts.count[INFO_VERSION]
+            st.clock[_C_TAB] = _wave_speed(pts, cs.rho_tab)
         dt = cs.cfl * min(cs.h / st.clock[_C_TAB], cs.dt_limit_steel)
         for i in range(st.v.size):
             st.v[i] += 0.5 * dt * st.acc[i]
             st.w[i] += dt * st.v[i]
-        sz_top = tab.sigma[0, 2]
-        sz_bottom = tab.sigma[n - 1, 2]
+        sz_top = pts.sigma[0, 2]
+        sz_bottom = pts.sigma[n - 1, 2]
         for j in range(n):
             eps_zz[j] = (st.w[t0 + j + 1] - st.w[t0 + j]) / cs.h
         tablet_step(ts, tab, eps_zz, dt, time, st.work, st.diss)
-        if tab.err[0] != 0.0:
-            st.clock[_ERR] = tab.err[0]
-            st.clock[_ERR_TIME] = tab.err[2]
+        if pts.err[0] != 0.0:
+            st.clock[_ERR] = pts.err[0]
+            st.clock[_ERR_TIME] = pts.err[2]
             return
         st.integrals[_W_TS] += cs.V_cell * st.work.sum()
         for q in range(3):
             st.integrals[q] += cs.V_cell * st.diss[:, q].sum()
-        face = face_friction_power(0.5 * (sz_top + tab.sigma[0, 2]), tab.D[0, 0], cs.R_tab,
-                                   tab.info[0, I_YM], tab.info[0, I_P], cs.alpha_p,
+        face = face_friction_power(0.5 * (sz_top + pts.sigma[0, 2]), pts.D[0, 0], cs.R_tab,
+                                   pts.info[0, I_YM], pts.info[0, I_P], cs.alpha_p,
                                    cs.mu_face, cs.m_f)
-        face += face_friction_power(0.5 * (sz_bottom + tab.sigma[n - 1, 2]), tab.D[n - 1, 0],
-                                    cs.R_tab, tab.info[n - 1, I_YM], tab.info[n - 1, I_P],
+        face += face_friction_power(0.5 * (sz_bottom + pts.sigma[n - 1, 2]), pts.D[n - 1, 0],
+                                    cs.R_tab, pts.info[n - 1, I_YM], pts.info[n - 1, I_P],
                                     cs.alpha_p, cs.mu_face, cs.m_f)
         st.integrals[_W_FF] += dt * face
-        forces(c, st.w, tab.sigma[:, 2], st.f)
+        forces(c, st.w, pts.sigma[:, 2], st.f)
         accelerations(c, st.f, st.w, time + dt, st.acc, st.lam)
         for i in range(st.v.size):
             st.v[i] += 0.5 * dt * st.acc[i]
         if cs.mu_wall > 0.0:
             for j in range(n):
-                st.bound[j] = wall_shear_bound(_sleeve_pressure(cs, tab.eps[j, 0]),
-                                               tab.info[j, I_YM], tab.info[j, I_P], cs.alpha_p,
+                st.bound[j] = wall_shear_bound(_sleeve_pressure(cs, pts.eps[j, 0]),
+                                               pts.info[j, I_YM], pts.info[j, I_P], cs.alpha_p,
                                                cs.mu_wall, cs.m_f)
             lost, ok = wall_friction_step(c, st.v, st.bound, cs.trib, cs.v_ref, dt,
                                           st.tau_nodes)
@@ -459,23 +459,21 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
         raise InputError(f"material_every = {material_every!r}: allowed 1 <= material_every <= 64 "
                          "(integer)")
     app = Apparatus.from_params(params)
-    elastic = ElasticTablet(params) if model is None else model
-    material = MaterialModel(params)
     rho = float(params.elastic.rho0)
     fr = params.friction
     k_s = app.k_sleeve
     kR = k_s * app.R_tab
     cells = int(cells)
     h = app.H_tab / cells
-    setup = TabletSetup(kind=PBX if model is None else ELASTIC, K=material.constants,
-                        Ke=elastic.constants, kR=kR,
+    setup = TabletSetup(material=make_material(params, model), kR=kR,
                         gap_strain=params.apparatus.clearance / app.R_tab,
                         material_every=int(material_every), one_pass=bool(one_pass))
-    y0 = material.initial_state(cells) if model is None else np.zeros((cells, STATE_SIZE))
+    y0 = MaterialModel(params).initial_state(cells) if model is None else \
+        np.zeros((cells, STATE_SIZE))
     tab = new_tablet(y0)
     tablet_start(setup, tab)
     c_st = app.steel_bar_speed
-    c_tab0 = math.sqrt(float(np.max(tab.info[:, I_WAVE])) / rho)
+    c_tab0 = math.sqrt(float(np.max(tab.points.info[:, I_WAVE])) / rho)
     if rigid_pillars:
         n_p = 0
     elif pillar_cells is not None:
@@ -522,8 +520,8 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
         energy=ledger_from_samples(times, raw, EK), z0_cells=z0_cells, z0_nodes=z0_nodes,
         EK=EK, velocity=float(velocity),
         contact_time=_contact_end(times, force, chain.releases[:chain.n_releases[0]]),
-        steps=int(st.clock[_STEPS]), substeps=int(tab.count[SUBSTEPS]),
-        material_updates=int(tab.count[UPDATES]), pillar_cells=n_p, apparatus=app)
+        steps=int(st.clock[_STEPS]), substeps=int(tab.points.count[SUBSTEPS]),
+        material_updates=int(tab.points.count[UPDATES]), pillar_cells=n_p, apparatus=app)
 
 
 def _raise_failure(st: ColumnState, tab: TabletState) -> None:
@@ -538,15 +536,4 @@ def _raise_failure(st: ColumnState, tab: TabletState) -> None:
     if code == FRICTION_FAILED:
         raise SolverError("implicit wall-friction update did not converge", time_s=time,
                           point="column", variable="node velocity")
-    cell = int(tab.err[1])
-    if code == NON_FINITE:
-        raise SolverError("non-finite stress", time_s=time, point=f"column cell {cell}",
-                          variable="stress")
-    if code == TOO_STIFF:
-        raise SolverError(f"the material needs more than {MAX_SUBSTEPS} subcycles in one column "
-                          "step (a runaway material rate)", time_s=time,
-                          point=f"column cell {cell}", variable="stiffness_rate")
-    if code == CONTROL_FAILED:
-        raise SolverError("mixed-control solve of the tablet did not converge", time_s=time,
-                          point=f"column cell {cell}", variable="strain rate")
-    raise SolverError(f"column failure code {code:g}", time_s=time)  # pragma: no cover
+    raise_update_failure(tab.points.err, "column cell")

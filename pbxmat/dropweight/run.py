@@ -16,7 +16,6 @@ import numpy as np
 import pandas as pd
 
 from pbxmat.dropweight.column import COLUMN_SAMPLE_INTERVAL, ColumnResult, simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.ledger import LEDGER_TERMS, closure_error, ledger_table
 from pbxmat.dropweight.points import (
     PointHistory,
@@ -24,6 +23,7 @@ from pbxmat.dropweight.points import (
     integrate_points,
     point_input_table,
 )
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.output import atomic_directory, dumps
 from pbxmat.parameters import Parameters
 from pbxmat.progress import ProgressBar

@@ -25,6 +25,8 @@ import numpy as np
 from numba import njit
 
 from pbxmat.errors import SolverError
+from pbxmat.kernel_status import NON_FINITE, NOT_CONVERGED, OK, SINGULAR
+from pbxmat.linalg import solve_linear
 from pbxmat.material.model import (
     Info,
     MaterialConstants,
@@ -43,48 +45,6 @@ from pbxmat.material.tensors import COMPONENTS
 CONTROL_RTOL = 1e-9
 CONTROL_MAX_ITER = 4
 CONTROL_ACCEPT = 1e-6
-#: status codes of a failed solve beyond 1 + component (the worst residual did not converge):
-#: NON_FINITE + component (the residual is not finite) and SINGULAR (the tangent is singular)
-NON_FINITE, SINGULAR = 10, 20
-#: the relative pivot below which a control matrix counts as singular (a few hundred ulps)
-SINGULAR_PIVOT = 1e-13
-
-
-@njit(cache=True)
-def solve_linear(J: np.ndarray, r: np.ndarray, x: np.ndarray) -> bool:
-    """x = J^-1 r for a small dense system by Gaussian elimination with partial pivoting (J and
-    r are overwritten); False if J is singular: a pivot at or below SINGULAR_PIVOT times the
-    largest entry of J (round-off of an exactly singular matrix)."""
-    n = r.size
-    top = 0.0
-    for i in range(n):
-        for j in range(n):
-            top = max(top, abs(J[i, j]))
-    for k in range(n):
-        piv = k
-        big = abs(J[k, k])
-        for i in range(k + 1, n):
-            if abs(J[i, k]) > big:
-                big = abs(J[i, k])
-                piv = i
-        if not big > SINGULAR_PIVOT * top:
-            return False
-        if piv != k:
-            for j in range(n):
-                J[k, j], J[piv, j] = J[piv, j], J[k, j]
-            r[k], r[piv] = r[piv], r[k]
-        for i in range(k + 1, n):
-            f = J[i, k] / J[k, k]
-            if f != 0.0:
-                for j in range(k, n):
-                    J[i, j] -= f * J[k, j]
-                r[i] -= f * r[k]
-    for i in range(n - 1, -1, -1):
-        acc = r[i]
-        for j in range(i + 1, n):
-            acc -= J[i, j] * x[j]
-        x[i] = acc / J[i, i]
-    return True
 
 
 @njit(cache=True)
@@ -106,7 +66,7 @@ def _converged(res: np.ndarray, a: np.ndarray, b: np.ndarray, D: np.ndarray,
 @njit(cache=True)
 def solve_point(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray, g_dot: np.ndarray,
                 g: np.ndarray, drift_time: float, burning: bool, K: MaterialConstants,
-                info: np.ndarray, ydot: np.ndarray) -> tuple[int, int, float, float]:
+                info: np.ndarray, ydot: np.ndarray) -> tuple[int, int, int, float, float]:
     """Strain rate D (6,) [1/s] of one point that meets its control laws (see the module
     docstring), solved in place from the guess in D, with the state rate ``ydot`` and the
     ``info`` row there.
@@ -123,9 +83,10 @@ def solve_point(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray, g_do
 
     Returns
     -------
-    (status, Newton steps, residual, relative residual): status 0 when converged, else 1 + the
-    component of the worst residual, NON_FINITE + the component of a residual that is not
-    finite, or SINGULAR.
+    (status, component, Newton steps, residual, relative residual): status OK (0) when
+    converged, else a code of ``pbxmat.kernel_status``: NOT_CONVERGED (component: the worst
+    residual's), NON_FINITE (component: the first residual that is not finite) or SINGULAR
+    (component 0).
     """
     state_terms(y, burning, K, info)
     target = np.empty(6)
@@ -158,7 +119,7 @@ def solve_point(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray, g_do
         if _converged(res, a, b, D, stress_rate, target, A, CONTROL_RTOL, scale):
             if not full:
                 rates_at(y, info, D, K, ydot)
-            return 0, it, 0.0, 0.0
+            return OK, 0, it, 0.0, 0.0
         if not have_tangent:
             tangent(info, T)
             have_tangent = True
@@ -166,7 +127,7 @@ def solve_point(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray, g_do
             for j in range(6):
                 J[i, j] = a[i] * T[i, j] + (b[i] if i == j else 0.0)
         if not solve_linear(J, res, dD):
-            return SINGULAR, it, 0.0, 0.0
+            return SINGULAR, 0, it, 0.0, 0.0
         for k in range(6):
             D[k] += dD[k]
     rates_at(y, info, D, K, ydot)
@@ -174,44 +135,47 @@ def solve_point(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray, g_do
         stress_rate[k] = info[I_SIGDOT + k]
         res[k] = target[k] - (a[k] * stress_rate[k] + b[k] * D[k])
     if _converged(res, a, b, D, stress_rate, target, A, CONTROL_ACCEPT, scale):
-        return 0, CONTROL_MAX_ITER, 0.0, 0.0
+        return OK, 0, CONTROL_MAX_ITER, 0.0, 0.0
     worst = 0
     for k in range(6):
         if not math.isfinite(res[k]):
-            return NON_FINITE + k, CONTROL_MAX_ITER, res[k], res[k]
+            return NON_FINITE, k, CONTROL_MAX_ITER, res[k], res[k]
         if abs(res[k]) / scale[k] > abs(res[worst]) / scale[worst]:
             worst = k
-    return 1 + worst, CONTROL_MAX_ITER, abs(res[worst]), abs(res[worst]) / scale[worst]
+    return (NOT_CONVERGED, worst, CONTROL_MAX_ITER, abs(res[worst]),
+            abs(res[worst]) / scale[worst])
 
 
 @njit(cache=True)
 def solve_rows(Y: np.ndarray, D: np.ndarray, A: np.ndarray, B: np.ndarray, G_dot: np.ndarray,
                G: np.ndarray, drift_time: float, burning: np.ndarray, K: MaterialConstants,
-               info: np.ndarray, ydot: np.ndarray) -> tuple[int, int, float, float]:
+               info: np.ndarray, ydot: np.ndarray) -> tuple[int, int, int, float, float]:
     """:func:`solve_point` for every row; returns (first failed row or -1, its status, its
-    residual, its relative residual)."""
+    component, its residual, its relative residual)."""
     for i in range(Y.shape[0]):
-        status, _, r, rel = solve_point(Y[i], D[i], A[i], B[i], G_dot[i], G[i], drift_time,
-                                        burning[i], K, info[i], ydot[i])
+        status, comp, _, r, rel = solve_point(Y[i], D[i], A[i], B[i], G_dot[i], G[i],
+                                              drift_time, burning[i], K, info[i], ydot[i])
         if status:
-            return i, status, r, rel
-    return -1, 0, 0.0, 0.0
+            return i, status, comp, r, rel
+    return -1, OK, 0, 0.0, 0.0
 
 
-def raise_control_failure(row: int, status: int, residual: float, relative: float,
-                          point: str | None = None, time_s: float | None = None) -> None:
-    """The SolverError of a control solve that failed with ``status`` (``solve_point``)."""
+def raise_control_failure(row: int, status: int, component: int, residual: float,
+                          relative: float, point: str | None = None,
+                          time_s: float | None = None) -> None:
+    """The SolverError of a control solve that failed with ``status`` in ``component``
+    (``solve_point``)."""
     where = dict(point=point or f"row {row}", time_s=time_s)
     if status == SINGULAR:
         raise SolverError("mixed-control tangent is singular: the material has no stiffness "
                           "left against an imposed stress", variable="strain_rate", **where)
-    if status >= NON_FINITE:
+    if status == NON_FINITE:
         raise SolverError("mixed-control residual is not finite (the imposed loading has driven "
                           "the state out of the model's range)",
-                          variable=f"strain_rate_{COMPONENTS[status - NON_FINITE]}", **where)
+                          variable=f"strain_rate_{COMPONENTS[component]}", **where)
     raise SolverError(f"mixed-control iteration did not converge (residual {residual:.3g}, "
                       f"relative {relative:.3g})",
-                      variable=f"strain_rate_{COMPONENTS[status - 1]}", **where)
+                      variable=f"strain_rate_{COMPONENTS[component]}", **where)
 
 
 def solve_strain_rate(model: MaterialModel, y: np.ndarray, D_guess: np.ndarray, a: np.ndarray,
@@ -252,8 +216,8 @@ def solve_strain_rate(model: MaterialModel, y: np.ndarray, D_guess: np.ndarray, 
         np.ascontiguousarray(np.broadcast_to(g, (n, 6)), dtype=float)
     D = np.array(np.broadcast_to(D_guess, (n, 6)), dtype=float)
     ydot = np.empty_like(Y)
-    row, status, res, rel = solve_rows(Y, D, A, B, G_dot, G, -1.0 if g is None else
-                                       float(drift_time), fire, K, info, ydot)
+    row, status, comp, res, rel = solve_rows(Y, D, A, B, G_dot, G, -1.0 if g is None else
+                                             float(drift_time), fire, K, info, ydot)
     if row >= 0:
-        raise_control_failure(row, status, res, rel)
+        raise_control_failure(row, status, comp, res, rel)
     return D, ydot, Info(info)

@@ -34,6 +34,7 @@ from numba import njit
 
 from pbxmat.errors import InputError, SolverError
 from pbxmat.kernel_cache import cvode_state, specialised
+from pbxmat.kernel_status import OK
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
 from pbxmat.material.state import INFO_SIZE, S_C, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
@@ -81,12 +82,12 @@ def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction:
 def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.ndarray,
                 A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                 burning: np.ndarray, K: MaterialConstants, D: np.ndarray, info: np.ndarray,
-                g: np.ndarray, g_dot: np.ndarray) -> tuple[int, int, float, float]:
+                g: np.ndarray, g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
     """Right-hand side yp at time t [s] of n points (flat vectors of n * STATE_SIZE) on their
     paths (``imposed_values`` with ``left``, into the scratch g, g_dot (n, 6)): each point's
     control solved from its last strain rate D (n, 6), updated in place; ``info``
     (n, INFO_SIZE) gets the points' derived quantities.  Returns the first failed point (or
-    -1) and its status, as ``pbxmat.point.control.solve_rows``."""
+    -1), its status and component, as ``pbxmat.point.control.solve_rows``."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     gi = np.empty(6)
@@ -94,11 +95,11 @@ def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.n
     for i in range(D.shape[0]):
         yi = y[i * size:(i + 1) * size]
         _traction_targets(yi, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
-        status, _, r, rel = solve_point(yi, D[i], A[i], B[i], gdi, gi, drift_time, burning[i],
-                                        K, info[i], yp[i * size:(i + 1) * size])
+        status, comp, _, r, rel = solve_point(yi, D[i], A[i], B[i], gdi, gi, drift_time,
+                                              burning[i], K, info[i], yp[i * size:(i + 1) * size])
         if status:
-            return i, status, r, rel
-    return -1, 0, 0.0, 0.0
+            return i, status, comp, r, rel
+    return -1, OK, 0, 0.0, 0.0
 
 
 @njit(cache=True)
@@ -106,7 +107,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                    A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                    burning: np.ndarray, K: MaterialConstants, D: np.ndarray,
                    typical: np.ndarray, increment: float, g: np.ndarray,
-                   g_dot: np.ndarray) -> tuple[int, int, float, float]:
+                   g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
     """Block-diagonal difference-quotient Jacobian JJ[i, j] = dyp_i / dy_j of ``batch_rates``.
 
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
@@ -132,15 +133,15 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                 yj[j] = yi[j] + h
             _traction_targets(yj, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
             Dj[:] = D[i]
-            status, _, r, rel = solve_point(yj, Dj, A[i], B[i], gdi, gi, drift_time,
-                                            burning[i], K, info, F0 if j < 0 else F)
+            status, comp, _, r, rel = solve_point(yj, Dj, A[i], B[i], gdi, gi, drift_time,
+                                                  burning[i], K, info, F0 if j < 0 else F)
             if status:
-                return i, status, r, rel
+                return i, status, comp, r, rel
             if j >= 0:
                 yj[j] = yi[j]
                 for row in range(size):
                     JJ[i * size + row, i * size + j] = (F[row] - F0[row]) / h
-    return -1, 0, 0.0, 0.0
+    return -1, OK, 0, 0.0, 0.0
 
 
 class _BatchRHS:
@@ -185,8 +186,10 @@ class _BatchRHS:
                                            np.zeros((self.n * self.size,) * 2),
                                            *self._jacobian_args)
 
-    def _raise(self, t: float, row: int, status: int, res: float, rel: float) -> None:
-        raise_control_failure(row, status, res, rel, point=self.names[row], time_s=t)
+    def _raise(self, t: float, row: int, status: int, component: int, res: float,
+               rel: float) -> None:
+        raise_control_failure(row, status, component, res, rel, point=self.names[row],
+                              time_s=t)
 
     def _left(self, t: float) -> bool:
         return self.stop is not None and t >= self.stop
@@ -194,27 +197,27 @@ class _BatchRHS:
     def evaluate(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, Info]:
         """Strain rates (n, 6), state rates (n, size) and derived quantities at (t, y)."""
         yp = np.empty(self.n * self.size)
-        row, status, res, rel = batch_rates(t, self._left(t), self.paths,
-                                            np.ascontiguousarray(y, dtype=float), yp,
-                                            *self._rate_args)
+        row, status, comp, res, rel = batch_rates(t, self._left(t), self.paths,
+                                                  np.ascontiguousarray(y, dtype=float), yp,
+                                                  *self._rate_args)
         if row >= 0:
-            self._raise(t, row, status, res, rel)
+            self._raise(t, row, status, comp, res, rel)
         return self.D.copy(), yp.reshape(self.n, self.size), Info(self.info.copy())
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
         self.nfev += 1
-        row, status, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
-                                                  *self._rate_args)
+        row, status, comp, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
+                                                        *self._rate_args)
         if row >= 0:
-            self._raise(t, row, status, res, rel)
+            self._raise(t, row, status, comp, res, rel)
 
     def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, JJ: np.ndarray) -> None:
         """Block-diagonal difference-quotient Jacobian (CVODE jacfn; ``batch_jacobian``)."""
         self.njev += 1
-        row, status, res, rel = self._cvode_jacobian(t, self._left(t), self.paths, y, JJ,
-                                                     *self._jacobian_args)
+        row, status, comp, res, rel = self._cvode_jacobian(t, self._left(t), self.paths, y, JJ,
+                                                           *self._jacobian_args)
         if row >= 0:
-            self._raise(t, row, status, res, rel)
+            self._raise(t, row, status, comp, res, rel)
 
 
 def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str]) -> None:

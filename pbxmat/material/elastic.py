@@ -1,11 +1,12 @@
 """Isotropic linear-elastic tablet: the material of the analytic checks (docs/model.md section 9
 "Checks").
 
-The column runs it in place of the PBX model (``simulate_column(params, v,
-ElasticTablet(params))``): its compiled kernels fill the same state and info layouts
-(``pbxmat.material.state``), with the strain as the only state (the other slots stay zero), the
-stress C : eps, no dissipation, an infinite matrix strength (no friction cap), no cracks and the
-bulk temperature T0.  Its mixed control is solved exactly (the stress rate C : D is linear).
+The drop-weight models run it in place of the PBX model (``simulate_column(params, v,
+ElasticTablet(params))``; the kind ELASTIC of ``pbxmat.material.update``): its compiled kernels
+fill the same state and info layouts (``pbxmat.material.state``), with the strain as the only
+state (the other slots stay zero), the stress C : eps, no dissipation, an infinite matrix
+strength (no friction cap), no cracks and the bulk temperature T0.  Its mixed control is solved
+exactly (the stress rate C : D is linear).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from pbxmat.kernel_status import OK, SINGULAR
+from pbxmat.linalg import solve_linear
 from pbxmat.material.state import (
     I_A,
     I_DEV,
@@ -34,7 +37,6 @@ from pbxmat.material.state import (
 )
 from pbxmat.material.tensors import double_dot
 from pbxmat.parameters import Parameters
-from pbxmat.point.control import solve_linear
 
 
 class ElasticConstants(NamedTuple):
@@ -132,7 +134,7 @@ def elastic_solve(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray,
                   g_dot: np.ndarray, K: ElasticConstants, info: np.ndarray,
                   ydot: np.ndarray) -> int:
     """Exact mixed control a C : D + b D = g_dot (6,) of the elastic state y: D in place, the
-    state rate and the info row (status 0, or 1 for a singular control matrix)."""
+    state rate and the info row; returns OK or SINGULAR (``pbxmat.kernel_status``)."""
     elastic_state_terms(y, K, info)
     J = np.empty((6, 6))
     unit = np.zeros(6)
@@ -145,7 +147,7 @@ def elastic_solve(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray,
             J[i, j] = a[i] * col[i] + (b[i] if i == j else 0.0)
     rhs = g_dot.copy()
     if not solve_linear(J, rhs, D):
-        return 1
+        return SINGULAR
     elastic_rates_at(y, info, D, K, ydot)
-    return 0
+    return OK
 
