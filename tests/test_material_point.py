@@ -454,3 +454,24 @@ def test_rate_seen_tolerance_follows_the_loading_strain_rate(params):
     others[slot] = False
     assert np.array_equal(fast[others], base[others])
     assert np.array_equal(model.absolute_tolerance(strain_rate=0.5), model.absolute_tolerance())
+
+
+def test_the_control_convergence_test_accepts_an_exactly_satisfied_system():
+    """A zero residual converges whatever the state: also where the deviatoric stiffness
+    A = 2 G_eff has turned negative (a trial state beyond the model's range, c < -a_cr, which
+    CVODE may ask for), where a scale built on A itself turned negative and refused it
+    ("did not converge (residual 0, relative 0)"); a residual above the tolerance does not."""
+    from pbxmat.point.control import CONTROL_RTOL, _converged
+
+    a = np.array([1.0, 1.0, 0.0, 1.0, 1.0, 1.0])
+    b = 1.0 - a
+    D = np.array([1.0, 1.0, -1e-3, 0.0, 0.0, 0.0])
+    stress_rate = np.array([0.0, 0.0, -2.0e6, 0.0, 0.0, 0.0])
+    g_dot = np.where(a == 0.0, -1e-3, 0.0)
+    scale = np.empty(6)
+    for A in (1.1e10, -1.3e6):
+        assert _converged(np.zeros(6), a, b, D, stress_rate, g_dot, A, CONTROL_RTOL, scale)
+        assert np.all(scale > 0.0)
+        res = np.zeros(6)
+        res[0] = 10.0 * CONTROL_RTOL * scale[0]
+        assert not _converged(res, a, b, D, stress_rate, g_dot, A, CONTROL_RTOL, scale)

@@ -56,7 +56,9 @@ def _converged(res: np.ndarray, a: np.ndarray, b: np.ndarray, D: np.ndarray,
         D_max = max(D_max, abs(D[k]))
     ok = True
     for k in range(6):
-        scale[k] = (abs(a[k]) * (abs(stress_rate[k]) + A * D_max) + abs(b[k] * D[k])
+        # every term of the scale is a magnitude (A = 2 G_eff turns negative at a trial state
+        # beyond the model's range, c < -a_cr, and a negative scale refused even a zero residual)
+        scale[k] = (abs(a[k]) * (abs(stress_rate[k]) + abs(A) * D_max) + abs(b[k] * D[k])
                     + abs(g_dot[k]) + 1e-30)
         if not abs(res[k]) <= tol * scale[k] + 1e-300:
             ok = False
