@@ -61,10 +61,11 @@ def test_the_pressure_term_leaves_the_collapse_pressure_and_strengthens_shear_on
     flow stress is lowered by alpha_p <p> (the matrix carries Y + alpha_p <p>)."""
     for f in (1e-3, 5e-3, 0.05):
         p = 3e8
-        Y = gurson.flow_stress(0.0, p, f, 1.0, 1.0, 1.0, 0.5)
+        Y = gurson.flow_stress(0.0, p, f, 0.0, 1.0, 1.0, 1.0, 0.5)
         assert p == pytest.approx(2.0 * Y / 3.0 * math.log(1.0 / f), rel=1e-10)
-    assert gurson.flow_stress(3e8, 2e8, 0.0, 1.5, 1.0, 2.25, 0.4) == pytest.approx(3e8 - 0.4 * 2e8)
-    assert gurson.flow_stress(3e8, -2e8, 0.0, 1.5, 1.0, 2.25, 0.4) == pytest.approx(3e8)
+    assert gurson.flow_stress(3e8, 2e8, 0.0, 0.0, 1.5, 1.0, 2.25, 0.4) \
+        == pytest.approx(3e8 - 0.4 * 2e8)
+    assert gurson.flow_stress(3e8, -2e8, 0.0, 0.0, 1.5, 1.0, 2.25, 0.4) == pytest.approx(3e8)
 
 
 def test_the_flow_direction_is_associated_at_alpha_p_zero_and_dilatancy_free_above():
@@ -78,7 +79,7 @@ def test_the_flow_direction_is_associated_at_alpha_p_zero_and_dilatancy_free_abo
             p, f, eps_p = rng.uniform(0.0, 3e8), rng.uniform(1e-3, 0.02), 0.01
             sigma_e = von_mises(s)
             D_p = np.empty(6)
-            rate, Y, power = gurson.plastic_flow(s, p, sigma_e, f, eps_p, 5e7, 0.0, 0.5, 0.05,
+            rate, Y, power = gurson.plastic_flow(s, p, sigma_e, f, 0.0, eps_p, 5e7, 0.0, 0.5, 0.05,
                                                  10.0, q1, q2, q3, alpha_p, D_p)
             if rate == 0.0:
                 continue

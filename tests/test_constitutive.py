@@ -164,10 +164,10 @@ def test_heating_terms_are_never_negative():
 def test_gurson_hydrostatic_limit_is_carroll_holt():
     for f in (1e-3, 5e-3, 0.05, 0.2):
         p = 3e8
-        Y = gurson.flow_stress(0.0, p, f, 1.0, 1.0, 1.0, ALPHA_P)
+        Y = gurson.flow_stress(0.0, p, f, 0.0, 1.0, 1.0, 1.0, ALPHA_P)
         assert p == pytest.approx(2.0 * Y / 3.0 * np.log(1.0 / f), rel=1e-10)
         # the v3 pressure term leaves the hydrostatic limit (s = 0) as it is
-        assert gurson.flow_stress(0.0, p, f, 1.0, 1.0, 1.0, 0.5) == Y
+        assert gurson.flow_stress(0.0, p, f, 0.0, 1.0, 1.0, 1.0, 0.5) == Y
 
 
 def test_gurson_flow_stress_solves_the_yield_function_and_compacts():
@@ -176,14 +176,60 @@ def test_gurson_flow_stress_solves_the_yield_function_and_compacts():
     p = rng.uniform(-5e7, 1e9, 100)
     f = rng.uniform(1e-5, 0.05, 100)
     for alpha_p in (0.0, 0.3):
-        Y = gurson.flow_stress(se, p, f, 1.5, 1.0, 2.25, alpha_p)
-        phi = gurson.yield_function(se, p, Y, f, 1.5, 1.0, 2.25, alpha_p)
+        Y = gurson.flow_stress(se, p, f, 0.0, 1.5, 1.0, 2.25, alpha_p)
+        phi = gurson.yield_function(se, p, Y, f, 0.0, 1.5, 1.0, 2.25, alpha_p)
         np.testing.assert_allclose(phi, 0.0, atol=1e-10)
         # dense matrix (f = 0): the flow stress is the von Mises stress less alpha_p <p> (none
         # where that is not positive)
-        np.testing.assert_allclose(gurson.flow_stress(se, p, 0 * f, 1.5, 1.0, 2.25, alpha_p),
+        np.testing.assert_allclose(gurson.flow_stress(se, p, 0 * f, 0.0, 1.5, 1.0, 2.25, alpha_p),
                                    np.maximum(se - alpha_p * np.maximum(p, 0.0), 0.0),
                                    rtol=1e-12, atol=1e-3)
+
+
+def test_shear_damage_and_the_porosity_floor_carry_no_pressure_yield():
+    """The Gurson surface's pressure term sees only the porosity that can collapse: with the
+    collapsible porosity at zero (f_c at its floor f_min) a matrix of 15 MPa holds any pressure
+    up to 2 GPa, with or without shear damage, while 1e-3 of collapsible porosity yields at the
+    Carroll-Holt pressure; at p = 0 the shear damage softens the surface as a porosity f_star
+    does (docs/model.md, "Deviation: the pressure term of the Gurson surface")."""
+    Y = 15e6
+    p = np.linspace(0.0, 2e9, 201)
+    for f_sh in (0.0, 1e-21, 1e-3):
+        assert np.all(gurson.yield_function(0.0, p, Y, 0.0, f_sh, 1.5, 1.0, 2.25, 0.35) < 0.0)
+        assert np.all(gurson.flow_stress(0.0, p, 0.0, f_sh, 1.5, 1.0, 2.25, 0.35) == 0.0)
+    p_ch = 2.0 * Y / 3.0 * np.log(1.0 / 1e-3)
+    assert gurson.yield_function(0.0, 1.01 * p_ch, Y, 1e-3, 0.0, 1.0, 1.0, 1.0, 0.0) > 0.0
+    se = np.linspace(0.0, 2e7, 21)
+    for f, f_sh in ((1e-3, 2e-3), (0.0, 3e-3)):
+        np.testing.assert_allclose(
+            gurson.yield_function(se, 0.0, Y, f, f_sh, 1.5, 1.0, 2.25, 0.35),
+            gurson.yield_function(se, 0.0, Y, f + f_sh, 0.0, 1.5, 1.0, 2.25, 0.35), rtol=1e-14)
+
+
+def test_a_compacted_weak_matrix_under_pressure_flows_at_a_bounded_rate():
+    """A matrix of sigma0 15 MPa whose porosity has collapsed to its floor, at about 700 MPa
+    with a deviator at 0.99 of its pressure-raised strength, does not flow; at 1.01 of it, it
+    flows at the overstress law's rate for that 2.6 MPa beyond Y_s = 15 MPa, 10-1000 1/s (before,
+    the pressure term alone held such a point beyond the surface at any deviator, at the capped
+    rate 2.4e18 1/s)."""
+    from pbxmat.material.model import MaterialModel
+    from pbxmat.material.state import STATE_LAYOUT
+
+    weak = load_parameters(overrides={"plasticity.sigma0": 15e6, "plasticity.h": 0.0})
+    model = MaterialModel(weak)
+    K = model.constants
+    y = model.initial_state(2)
+    STATE_LAYOUT.view(y, "f_c")[:] = K.f_min
+    STATE_LAYOUT.view(y, "rho")[:] = weak.elastic.rho0 * (1.0 + 700e6 / weak.K_bulk)
+    p = model.state_terms(y)["pressure"]
+    assert np.all(p > 600e6)
+    s_n = STATE_LAYOUT.view(y, "s_n").reshape(2, 5, 6)
+    for i, factor in enumerate((0.99, 1.01)):
+        a = factor * (15e6 + weak.plasticity.alpha_p * p[i]) / 3.0  # von Mises of the row: 3 a
+        s_n[i, 0] = a * np.array([-1.0, -1.0, 2.0, 0.0, 0.0, 0.0])
+    eps_p_dot = model.state_terms(y)["eps_p_dot"]
+    assert eps_p_dot[0] == 0.0
+    assert 10.0 < eps_p_dot[1] < 1e3
 
 
 def test_overstress_law_inverts_the_johnson_cook_strength():

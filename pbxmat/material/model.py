@@ -239,13 +239,16 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
     for j in range(3):
         sigma[j] -= pres
     sigma_e = math.sqrt(1.5 * max(double_dot(s, s), 0.0))
-    f_star = min(y[S_FC] + y[S_FSH], K.f_star_max)
+    # the porosity that can collapse, f_c above its floor, carries the Gurson surface's pressure
+    # term; the shear damage f_sh softens it at its p = 0 value (docs/model.md section 4)
+    f_star = min(max(y[S_FC] - K.f_min, 0.0) + y[S_FSH], K.f_star_max)
+    f_void = min(max(y[S_FC] - K.f_min, 0.0), f_star)
 
     # plasticity (docs/model.md section 4)
     D_p = info[I_DP:I_DP + 6]
     eps_p_dot, Y_M, power = gurson.plastic_flow(
-        s, pres, sigma_e, f_star, y[S_EPSP], K.sigma0, K.h, K.n_JC, K.C_JC, K.eps_dot0, K.q1,
-        K.q2, K.q3, K.alpha_p, D_p)
+        s, pres, sigma_e, f_void, f_star - f_void, y[S_EPSP], K.sigma0, K.h, K.n_JC, K.C_JC,
+        K.eps_dot0, K.q1, K.q2, K.q3, K.alpha_p, D_p)
 
     # dominant crack and growth (docs/model.md section 3) under the friction in force (7.1); the
     # crack-speed law sees the lagged rate
