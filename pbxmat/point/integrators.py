@@ -36,7 +36,7 @@ from pbxmat.errors import InputError, SolverError
 from pbxmat.kernel_cache import cvode_state, specialised
 from pbxmat.kernel_status import OK
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
-from pbxmat.material.state import INFO_SIZE, S_C, STATE_SIZE
+from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
 from pbxmat.sundials_output import counted
@@ -44,9 +44,13 @@ from pbxmat.sundials_output import counted
 DEFAULT_RTOL = 1e-6
 DEFAULT_DT_EXPLICIT = 5e-9
 DEFAULT_DRIFT_TIME = 1e-6
-#: relative increment of the difference-quotient Jacobian, applied to max(|y|, atol / rtol): far
-#: above the control iteration's residual (CONTROL_RTOL = 1e-9), far below the state's scale
-JACOBIAN_INCREMENT = 1e-6
+#: relative increment of the difference-quotient Jacobian, applied to max(|y|, atol / rtol): of
+#: the order of the square root of the double-precision epsilon (the control solve, exact for
+#: the affine stress rate, leaves round-off), and far below the band the overstress law flows in,
+#: C_JC ln(1 + eps_p_dot / eps_dot0) of the flow stress (5e-6 of it at 1e-3 1/s), which a
+#: difference quotient across the yield surface's kink must not straddle (docs/model.md
+#: appendix A)
+JACOBIAN_INCREMENT = 1e-8
 METHODS = ("cvode", "explicit")
 
 
@@ -79,6 +83,24 @@ def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction:
 
 
 @njit(cache=True)
+def range_violation(y: np.ndarray, f_min: float) -> int:
+    """The first slot of the state y (STATE_SIZE,) outside the range the model is defined in
+    (docs/model.md sections 1-6: T_b, c and rho positive, f_c < 1, and f_c above -f_min: the
+    collapse stops at the floor f_min, and an integrator may carry the porosity a little past
+    it, within its tolerance; beyond f_min below zero that is no longer such an excursion), or
+    -1."""
+    if not y[S_TB] > 0.0:
+        return S_TB
+    if not y[S_C] > 0.0:
+        return S_C
+    if not y[S_RHO] > 0.0:
+        return S_RHO
+    if not -f_min <= y[S_FC] < 1.0:
+        return S_FC
+    return -1
+
+
+@njit(cache=True)
 def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.ndarray,
                 A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                 burning: np.ndarray, K: MaterialConstants, D: np.ndarray, info: np.ndarray,
@@ -86,14 +108,21 @@ def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.n
     """Right-hand side yp at time t [s] of n points (flat vectors of n * STATE_SIZE) on their
     paths (``imposed_values`` with ``left``, into the scratch g, g_dot (n, 6)): each point's
     control solved from its last strain rate D (n, 6), updated in place; ``info``
-    (n, INFO_SIZE) gets the points' derived quantities.  Returns the first failed point (or
-    -1), its status and component, as ``pbxmat.point.control.solve_rows``."""
+    (n, INFO_SIZE) gets the points' derived quantities.  A trial state outside the model's range
+    (``range_violation``) gets not-a-number rates: CVODE then fails its Newton iteration and
+    retries with a shorter step, instead of solving the control at a state the model is not
+    defined at (a crack radius below zero, whose damage has no meaning).
+    Returns the first failed point (or -1), its status and component, as
+    ``pbxmat.point.control.solve_rows``."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     gi = np.empty(6)
     gdi = np.empty(6)
     for i in range(D.shape[0]):
         yi = y[i * size:(i + 1) * size]
+        if range_violation(yi, K.f_min) >= 0:
+            yp[i * size:(i + 1) * size] = np.nan
+            continue
         _traction_targets(yi, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
         status, comp, _, r, rel = solve_point(yi, D[i], A[i], B[i], gdi, gi, drift_time,
                                               burning[i], K, info[i], yp[i * size:(i + 1) * size])
@@ -113,7 +142,8 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
     increment * max(|y_j|, typical_j)) are solved from the point's current strain rate; the
     unperturbed rates come from the same start, so that the difference sees no control
-    round-off of another start."""
+    round-off of another start.  A perturbation that would leave the model's range is taken
+    backward; the block of a state outside it is not-a-number (``batch_rates``)."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     JJ[:, :] = 0.0
@@ -125,12 +155,18 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     Dj = np.empty(6)
     for i in range(D.shape[0]):
         yi = y[i * size:(i + 1) * size]
+        if range_violation(yi, K.f_min) >= 0:
+            JJ[i * size:(i + 1) * size, i * size:(i + 1) * size] = np.nan
+            continue
         yj = yi.copy()
         for j in range(-1, size):
             h = 0.0
             if j >= 0:
                 h = increment * max(abs(yi[j]), typical[j])
                 yj[j] = yi[j] + h
+                if range_violation(yj, K.f_min) >= 0:  # difference backward at the boundary
+                    h = -h
+                    yj[j] = yi[j] + h
             _traction_targets(yj, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
             Dj[:] = D[i]
             status, comp, _, r, rel = solve_point(yj, Dj, A[i], B[i], gdi, gi, drift_time,
@@ -238,13 +274,11 @@ MAX_STRAIN = 2.0
 
 
 def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str]) -> None:
-    view = model.layout.view
-    for var, bad in (("T_b", view(Y, "T_b") <= 0.0), ("c", view(Y, "c") <= 0.0),
-                     ("rho", view(Y, "rho") <= 0.0),
-                     ("f_c", (view(Y, "f_c") < 0.0) | (view(Y, "f_c") >= 1.0))):
-        if np.any(bad):
-            i = int(np.nonzero(bad)[0][0])
-            raise SolverError(f"{var} = {view(Y, var)[i]:.6g} left its physical range (the "
+    for i in range(Y.shape[0]):
+        slot = range_violation(Y[i], model.constants.f_min)
+        if slot >= 0:
+            var = model.layout.names_of_index()[slot]
+            raise SolverError(f"{var} = {Y[i, slot]:.6g} left its physical range (the "
                               "integration has become unstable)", time_s=t, point=names[i],
                               variable=var)
     strain = np.abs(model.strain(Y)).max(axis=1)
