@@ -69,6 +69,7 @@ from pbxmat.material.state import (
     STATE_SIZE,
 )
 from pbxmat.material.update import (
+    IMPLICIT,
     INFO_VERSION,
     SUBSTEPS,
     UPDATES,
@@ -122,6 +123,9 @@ class ColumnResult:
         hammer may leave the pillar briefly before, when the pillar's reflected wave returns
     steps : number of time steps
     substeps : number of extra material subcycles taken
+    implicit_steps : number of cell updates whose plastic flow was backward Euler (where the
+        overstress law was too stiff for forward Euler; docs/model.md, "Stiff plastic flow in
+        the explicit update")
     material_updates : number of material-state updates (as many as steps with
         ``material_every = 1``; about steps / material_every otherwise)
     pillar_cells : cells per pillar (0 for rigid pillars)
@@ -140,6 +144,7 @@ class ColumnResult:
     contact_time: float | None
     steps: int
     substeps: int
+    implicit_steps: int
     material_updates: int
     pillar_cells: int
     apparatus: Apparatus
@@ -521,6 +526,7 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
         EK=EK, velocity=float(velocity),
         contact_time=_contact_end(times, force, chain.releases[:chain.n_releases[0]]),
         steps=int(st.clock[_STEPS]), substeps=int(tab.points.count[SUBSTEPS]),
+        implicit_steps=int(tab.points.count[IMPLICIT]),
         material_updates=int(tab.points.count[UPDATES]), pillar_cells=n_p, apparatus=app)
 
 

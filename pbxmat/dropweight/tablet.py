@@ -35,8 +35,9 @@ from pbxmat.kernel_status import NON_FINITE, OK, SINGULAR
 from pbxmat.linalg import invert, solve_linear
 from pbxmat.material.elastic import elastic_solve
 from pbxmat.material.model import tangent
-from pbxmat.material.state import I_SIGDOT, I_STIFF, S_STRAIN, STATE_SIZE
+from pbxmat.material.state import I_SIGDOT, S_STRAIN, STATE_SIZE
 from pbxmat.material.update import (
+    IMPLICIT,
     MACRO_OPEN,
     PBX,
     Material,
@@ -194,7 +195,7 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
     p = t.points
     m = s.material
     n = eps_zz.size
-    k = begin_update(p, dt, time)
+    k = begin_update(m, p, dt, time)
     if k == 0:
         return
     y1 = np.empty_like(p.y)
@@ -204,15 +205,16 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
     terms1 = np.empty_like(p.terms)
     ydot = np.empty(STATE_SIZE)
     for i in range(n):
-        if substeps_needed(p.terms[i, I_STIFF], dt) > 1:
+        if substeps_needed(m, p.terms[i], dt) > 1:
             continue
         status = _cell_rate(s, p.y[i], p.sigma[i], p.eps[i], p.D[i], eps_zz[i], dt, s.one_pass,
                             p.terms[i], p.info[i], D1[i], info1[i], ydot)
         if status:
             fail(p, status if all_finite(p.y[i]) else NON_FINITE, i, time)
             return
-        work[i] = euler_point(m, p.y[i], p.sigma[i], D1[i], dt, info1[i], ydot, y1[i], s1[i],
-                              terms1[i], diss[i])
+        work[i], implicit = euler_point(m, p.y[i], p.sigma[i], D1[i], dt, info1[i], ydot,
+                                        y1[i], s1[i], terms1[i], diss[i])
+        p.count[IMPLICIT] += implicit
     if k > 1:
         y = np.empty(STATE_SIZE)
         sig = np.empty(6)
@@ -220,7 +222,7 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
         Dc = np.empty(6)
         d_i = np.empty(3)
         for i in range(n):
-            if substeps_needed(p.terms[i, I_STIFF], dt) <= 1:
+            if substeps_needed(m, p.terms[i], dt) <= 1:
                 continue
             y[:] = p.y[i]
             sig[:] = p.sigma[i]
@@ -236,8 +238,10 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
                 if status:
                     fail(p, status, i, time)
                     return
-                work[i] += euler_point(m, y, sig, D1[i], dt / k, info1[i], ydot, y1[i], s1[i],
-                                       terms1[i], d_i)
+                w_j, implicit = euler_point(m, y, sig, D1[i], dt / k, info1[i], ydot, y1[i],
+                                            s1[i], terms1[i], d_i)
+                p.count[IMPLICIT] += implicit
+                work[i] += w_j
                 diss[i] += d_i
                 y[:] = y1[i]
                 sig[:] = s1[i]

@@ -215,6 +215,23 @@ def slip(sigma1: float, sigma3: float, c: float, mu: float, K: MaterialConstants
 
 
 @njit(cache=True)
+def explicit_stiffness(K: MaterialConstants) -> float:
+    """The stiffness rate [1/s] of the state's rates without the plastic flow: the fastest Maxwell
+    element and the lags of tau_rate (LAG_STIFFNESS / tau_rate; docs/model.md, "runaway
+    guards")."""
+    return max(K.r_max, LAG_STIFFNESS / K.tau_rate)
+
+
+@njit(cache=True)
+def plastic_stiffness(G_eff: float, eps_p_dot: float, Y_M: float, K: MaterialConstants) -> float:
+    """The stiffness rate [1/s] of the overstress law at the matrix plastic strain rate eps_p_dot
+    [1/s], flow stress Y_M [Pa] and effective shear modulus G_eff [Pa]: 3 G_eff eps_p_dot /
+    (C_JC Y_M), the rate at which the plastic flow relaxes its own overstress (docs/model.md,
+    "runaway guards")."""
+    return 3.0 * G_eff * eps_p_dot / (K.C_JC * max(Y_M, 1.0))
+
+
+@njit(cache=True)
 def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.ndarray) -> None:
     """Everything in the rates of the state y (STATE_SIZE,) that does not depend on the strain
     rate, written into the ``INFO_LAYOUT`` row ``info`` (its strain-rate slots are left as
@@ -314,8 +331,7 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
     info[I_KT] = rho * dp_drho
     info[I_RHO] = rho
     info[I_WAVE] = rho * dp_drho + 4.0 / 3.0 * G_eff
-    info[I_STIFF] = max(K.r_max, LAG_STIFFNESS / K.tau_rate,
-                        3.0 * G_eff * eps_p_dot / (K.C_JC * max(Y_M, 1.0)))
+    info[I_STIFF] = max(explicit_stiffness(K), plastic_stiffness(G_eff, eps_p_dot, Y_M, K))
     info[I_RATE] = rate_seen
 
 

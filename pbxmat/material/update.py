@@ -77,19 +77,29 @@ from pbxmat.material.elastic import (
 from pbxmat.material.model import (
     MaterialConstants,
     MaterialModel,
+    explicit_stiffness,
+    plastic_stiffness,
     rates_at,
     state_terms,
     stress_rate_at,
     tangent,
 )
 from pbxmat.material.state import (
+    I_A,
+    I_DP,
+    I_EPDOT,
+    I_FCDOT,
+    I_FSHDOT,
     I_SIGDOT,
+    I_SIGE,
     I_STIFF,
     I_STRESS,
     I_WCR,
     I_WP,
     I_WVE,
+    I_YM,
     INFO_SIZE,
+    S_FC,
     S_STRAIN,
     STATE_SIZE,
 )
@@ -103,8 +113,19 @@ STIFFNESS_LIMIT = 0.5
 #: the most subcycles one step may take: a point that needs more has a runaway material rate,
 #: and the update stops with TOO_STIFF instead of subcycling without end
 MAX_SUBSTEPS = 1000
-#: slots of Points.count
-UPDATES, SUBSTEPS, INFO_VERSION, MACRO_OPEN, MACRO_K, MACRO_STEPS, INFO_CURRENT = range(7)
+#: slots of Points.count (IMPLICIT: the point updates whose plastic flow was backward Euler)
+(UPDATES, SUBSTEPS, INFO_VERSION, MACRO_OPEN, MACRO_K, MACRO_STEPS, INFO_CURRENT,
+ IMPLICIT) = range(8)
+#: the rates-info slots of the plastic flow (docs/model.md sections 4 and 6): the plastic strain
+#: rate D_p, the matrix plastic strain rate eps_p_dot, the plastic power and the porosity rates.
+#: At a given flow direction each is proportional to eps_p_dot, and the state rate is affine in
+#: them
+PLASTIC_SLOTS = np.array([I_DP, I_DP + 1, I_DP + 2, I_DP + 3, I_DP + 4, I_DP + 5, I_EPDOT, I_WP,
+                          I_FCDOT, I_FSHDOT])
+#: the implicit plastic rate's tolerance on ln(1 + eps_p_dot / eps_dot0) between the rate taken
+#: and the end state's own, and its iteration ceiling (a bracketed Illinois iteration)
+PLASTIC_TOL = 1e-10
+PLASTIC_MAX_ITER = 60
 
 
 class Material(NamedTuple):
@@ -129,9 +150,9 @@ class Points(NamedTuple):
     rates info of the state the last update started from, or of y after a macro step
     (``count[INFO_CURRENT]``); sigma, eps, D (n, 6) stress [Pa], strain [-], strain rate [1/s];
     the open macro step's start strain m_eps (n, 6), tangent m_T (n, 6, 6) [Pa], D-free stress
-    rate m_r0 (n, 6) [Pa/s] and dissipation rates m_diss (n, 3) [W/m^3]; count (7,) int64 (the
-    slots UPDATES ... INFO_CURRENT) and m_elapsed (1,) [s] of the open macro step; err (3,):
-    code, point, time [s] of a failure.
+    rate m_r0 (n, 6) [Pa/s] and dissipation rates m_diss (n, 3) [W/m^3]; count (8,) int64 (the
+    slots UPDATES ... IMPLICIT) and m_elapsed (1,) [s] of the open macro step; err (3,): code,
+    point, time [s] of a failure.
     """
 
     y: np.ndarray
@@ -157,7 +178,7 @@ def new_points(y0: np.ndarray) -> Points:
         y=np.array(y0, dtype=float), terms=np.zeros((n, INFO_SIZE)),
         info=np.zeros((n, INFO_SIZE)), sigma=np.zeros((n, 6)), eps=np.zeros((n, 6)),
         D=np.zeros((n, 6)), m_eps=np.zeros((n, 6)), m_T=np.zeros((n, 6, 6)),
-        m_r0=np.zeros((n, 6)), m_diss=np.zeros((n, 3)), count=np.zeros(7, np.int64),
+        m_r0=np.zeros((n, 6)), m_diss=np.zeros((n, 3)), count=np.zeros(8, np.int64),
         m_elapsed=np.zeros(1), err=np.zeros(3))
 
 
@@ -211,20 +232,131 @@ def rates_from_terms(m: Material, y: np.ndarray, terms: np.ndarray, D: np.ndarra
 
 
 @njit(cache=True)
+def _plastic_stiffness_of(m: Material, info: np.ndarray) -> float:
+    """The plastic part of the stiffness rate [1/s] of the state whose terms are in info."""
+    if m.kind != PBX:
+        return 0.0
+    return plastic_stiffness(0.5 * info[I_A], info[I_EPDOT], info[I_YM], m.K)
+
+
+@njit(cache=True)
+def too_stiff_for_euler(m: Material, info0: np.ndarray, terms1: np.ndarray, dt: float) -> bool:
+    """Forward Euler over dt [s] cannot follow the plastic flow of a step from the state with
+    terms info0 to the state with terms terms1: the overstress law's stiffness rate at either end
+    times dt exceeds STIFFNESS_LIMIT."""
+    return max(_plastic_stiffness_of(m, info0), _plastic_stiffness_of(m, terms1)) * dt \
+        > STIFFNESS_LIMIT
+
+
+@njit(cache=True)
+def _step_at(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.ndarray, q: float,
+             direction: np.ndarray, info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray,
+             terms1: np.ndarray) -> float:
+    """The step from y at D with the plastic slots of ``base`` set to q times ``direction``
+    (the matrix plastic strain rate q [1/s] along a given flow direction): info1, ydot, the end
+    state y1 and its terms terms1; returns ln(1 + eps_p_dot(y1) / eps_dot0) - ln(1 + q /
+    eps_dot0), which decreases in q and vanishes at the backward-Euler rate."""
+    info1[:] = base
+    for j in range(PLASTIC_SLOTS.size):
+        info1[PLASTIC_SLOTS[j]] = q * direction[j]
+    rates_of(m, y, info1, D, ydot)
+    for k in range(STATE_SIZE):
+        y1[k] = y[k] + dt * ydot[k]
+    terms_of(m, y1, terms1)
+    e0 = m.K.eps_dot0
+    return math.log1p(terms1[I_EPDOT] / e0) - math.log1p(q / e0)
+
+
+@njit(cache=True)
+def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
+                          info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray,
+                          terms1: np.ndarray) -> None:
+    """Redo a step of one point with its plastic flow by backward Euler in magnitude
+    (docs/model.md, "Stiff plastic flow in the explicit update").
+
+    The elastic trial (the step with the plastic slots of info1 set to zero) gives the flow
+    direction, the plastic slots per unit eps_p_dot at the trial state (the elastic predictor
+    and plastic corrector of a return mapping, the normal taken at the trial state).  The step's
+    rate q along it is the one the end state itself flows at, eps_p_dot(y1(q)) = q, a root of a
+    function that decreases in q, bracketed in [0, the trial's rate], narrowed so that the
+    porosity stays above its floor and by the rate that brings the trial's deviator back to the
+    static strength (the J2 estimate over / (3 G_eff dt e_dev)), and found by the Illinois
+    iteration.  Fills info1 (the step's rates info, plastic slots included, as the dissipation
+    reads it), ydot, y1 and terms1, as a forward-Euler step does; y, D, dt as for euler_point.
+    """
+    K = m.K
+    base = info1.copy()
+    direction = np.zeros(PLASTIC_SLOTS.size)
+    _step_at(m, y, D, dt, base, 0.0, direction, info1, ydot, y1, terms1)
+    g = terms1[I_EPDOT]
+    if not g > 0.0:
+        return  # the elastic trial stays inside the yield surface: an elastic step
+    for j in range(PLASTIC_SLOTS.size):
+        direction[j] = terms1[PLASTIC_SLOTS[j]] / g
+    cap = g
+    porosity_rate = direction[8]
+    if porosity_rate < 0.0:
+        cap = min(cap, max(y[S_FC] - K.f_min, 0.0) / (dt * -porosity_rate))
+    third = (direction[0] + direction[1] + direction[2]) / 3.0
+    dev2 = 0.0
+    for k in range(6):
+        d = direction[k] - (third if k < 3 else 0.0)
+        dev2 += d * d if k < 3 else 2.0 * d * d
+    e_dev = math.sqrt(2.0 / 3.0 * dev2)
+    x = math.log1p(g / K.eps_dot0)
+    over = terms1[I_YM] * K.C_JC * x / (1.0 + K.C_JC * x)
+    hi = cap
+    if e_dev > 0.0:
+        # never past the rate that would take the trial's deviator through zero
+        cap = min(cap, terms1[I_SIGE] / (1.5 * base[I_A] * dt * e_dev))
+        hi = min(cap, over / (1.5 * base[I_A] * dt * e_dev))
+    lo = 0.0
+    f_lo = x
+    f_hi = _step_at(m, y, D, dt, base, hi, direction, info1, ydot, y1, terms1)
+    while f_hi > 0.0 and hi < cap:
+        hi = min(2.0 * hi, cap)
+        f_hi = _step_at(m, y, D, dt, base, hi, direction, info1, ydot, y1, terms1)
+    if f_hi >= 0.0:
+        return  # the floor of the porosity bounds the step: the state at the cap
+    side = 0
+    for _ in range(PLASTIC_MAX_ITER):
+        q = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f_q = _step_at(m, y, D, dt, base, q, direction, info1, ydot, y1, terms1)
+        if abs(f_q) <= PLASTIC_TOL:
+            return
+        if f_q > 0.0:
+            lo, f_lo = q, f_q
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+        else:
+            hi, f_hi = q, f_q
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
+    # not met within the ceiling: the last iterate, inside the bracket, is the step
+
+
+@njit(cache=True)
 def euler_point(m: Material, y: np.ndarray, sigma: np.ndarray, D: np.ndarray, dt: float,
                 info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray, s1: np.ndarray,
-                terms1: np.ndarray, diss: np.ndarray) -> float:
-    """One forward-Euler step of one point by dt [s].
+                terms1: np.ndarray, diss: np.ndarray) -> tuple[float, bool]:
+    """One forward-Euler step of one point by dt [s], its plastic flow backward Euler where
+    the overstress law is too stiff for forward Euler (:func:`implicit_plastic_step`).
 
     From the state y (STATE_SIZE,) with stress sigma (6,) [Pa] at the strain rate D (6,) [1/s],
     info1 (INFO_SIZE,) and ydot (STATE_SIZE,) being y's rates info and state rate at D
-    (:func:`rates_from_terms`, or a control solve that leaves both): fills y1, terms1 (the state
-    terms of y1), s1 (its stress [Pa]) and diss (W_ve, W_p, W_cr) dt [J/m^3]; returns the
-    step's stress work density [J/m^3] (module docstring).
+    (:func:`rates_from_terms`, or a control solve that leaves both; the implicit step replaces
+    their plastic part): fills y1, terms1 (the state terms of y1), s1 (its stress [Pa]) and diss
+    (W_ve, W_p, W_cr) dt [J/m^3]; returns the step's stress work density [J/m^3] (module
+    docstring) and whether the plastic flow was backward Euler.
     """
     for k in range(STATE_SIZE):
         y1[k] = y[k] + dt * ydot[k]
     terms_of(m, y1, terms1)
+    implicit = too_stiff_for_euler(m, info1, terms1, dt)
+    if implicit:
+        implicit_plastic_step(m, y, D, dt, info1, ydot, y1, terms1)
     work = 0.0
     for k in range(6):
         s1[k] = terms1[I_STRESS + k]
@@ -233,13 +365,16 @@ def euler_point(m: Material, y: np.ndarray, sigma: np.ndarray, D: np.ndarray, dt
     diss[0] = dt * info1[I_WVE]
     diss[1] = dt * info1[I_WP]
     diss[2] = dt * info1[I_WCR]
-    return dt * work
+    return dt * work, implicit
 
 
-@njit(cache=True, inline="always")
-def substeps_needed(stiffness_rate: float, dt: float) -> int:
-    """Forward-Euler substeps that keep stiffness_rate [1/s] * substep within STIFFNESS_LIMIT."""
-    return max(1, math.ceil(min(stiffness_rate * dt / STIFFNESS_LIMIT, 1e15)))
+@njit(cache=True)
+def substeps_needed(m: Material, terms: np.ndarray, dt: float) -> int:
+    """Forward-Euler substeps of dt [s] that keep the explicit stiffness rate (the state's,
+    without the plastic flow, which :func:`euler_point` integrates implicitly where it is stiff)
+    times the substep within STIFFNESS_LIMIT, for the state whose terms are in ``terms``."""
+    rate = explicit_stiffness(m.K) if m.kind == PBX else terms[I_STIFF]
+    return max(1, math.ceil(min(rate * dt / STIFFNESS_LIMIT, 1e15)))
 
 
 @njit(cache=True)
@@ -251,15 +386,15 @@ def fail(pts: Points, code: int, point: int, time: float) -> None:
 
 
 @njit(cache=True)
-def begin_update(pts: Points, dt: float, time: float) -> int:
+def begin_update(m: Material, pts: Points, dt: float, time: float) -> int:
     """Count a full update by dt [s] and return the substeps k it takes: the most any point
-    needs (``substeps_needed`` of the state terms of its current state; the points that need
-    one take one step, the others k); 0, with TOO_STIFF and the first such point in pts.err,
-    where a point would need more than MAX_SUBSTEPS."""
+    needs (``substeps_needed``; the points that need one take one step, the others k); 0, with
+    TOO_STIFF and the first such point in pts.err, where a point would need more than
+    MAX_SUBSTEPS."""
     k = 1
     worst = 0
     for i in range(pts.terms.shape[0]):
-        n_i = substeps_needed(pts.terms[i, I_STIFF], dt)
+        n_i = substeps_needed(m, pts.terms[i], dt)
         if n_i > k:
             k = n_i
             worst = i
@@ -310,7 +445,7 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
                  work: np.ndarray, diss: np.ndarray) -> None:
     """Full update of every point by dt at its strain rate D (module docstring)."""
     n = D.shape[0]
-    k = begin_update(pts, dt, time)
+    k = begin_update(m, pts, dt, time)
     if k == 0:
         return
     y1 = np.empty_like(pts.y)
@@ -323,10 +458,11 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
     terms = np.empty(INFO_SIZE)
     d_i = np.empty(3)
     for i in range(n):
-        if substeps_needed(pts.terms[i, I_STIFF], dt) <= 1:
+        if substeps_needed(m, pts.terms[i], dt) <= 1:
             rates_from_terms(m, pts.y[i], pts.terms[i], D[i], info1[i], ydot)
-            work[i] = euler_point(m, pts.y[i], pts.sigma[i], D[i], dt, info1[i], ydot, y1[i],
-                                  s1[i], terms1[i], diss[i])
+            work[i], implicit = euler_point(m, pts.y[i], pts.sigma[i], D[i], dt, info1[i], ydot,
+                                            y1[i], s1[i], terms1[i], diss[i])
+            pts.count[IMPLICIT] += implicit
             continue
         y[:] = pts.y[i]
         sig[:] = pts.sigma[i]
@@ -335,8 +471,10 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
         diss[i] = 0.0
         for _ in range(k):
             rates_from_terms(m, y, terms, D[i], info1[i], ydot)
-            work[i] += euler_point(m, y, sig, D[i], dt / k, info1[i], ydot, y1[i], s1[i],
-                                   terms1[i], d_i)
+            w_j, implicit = euler_point(m, y, sig, D[i], dt / k, info1[i], ydot, y1[i], s1[i],
+                                        terms1[i], d_i)
+            pts.count[IMPLICIT] += implicit
+            work[i] += w_j
             diss[i] += d_i
             y[:] = y1[i]
             sig[:] = s1[i]
@@ -393,6 +531,7 @@ def _close_macro(m: Material, pts: Points, time: float) -> None:
     D_mean = np.empty(6)
     ydot = np.empty(STATE_SIZE)
     scratch = np.empty(INFO_SIZE)
+    y0 = np.empty(STATE_SIZE)
     for i in range(n):
         # the point's rows, each viewed once (every view costs reference counting)
         y, terms, info = pts.y[i], pts.terms[i], pts.info[i]
@@ -400,9 +539,13 @@ def _close_macro(m: Material, pts: Points, time: float) -> None:
             D_mean[k] = (pts.eps[i, k] - pts.m_eps[i, k]) / elapsed
         scratch[:] = terms
         rates_of(m, y, scratch, D_mean, ydot)
+        y0[:] = y
         for k in range(STATE_SIZE):
             y[k] += elapsed * ydot[k]
         terms_of(m, y, terms)
+        if too_stiff_for_euler(m, scratch, terms, elapsed):
+            implicit_plastic_step(m, y0, D_mean, elapsed, scratch, ydot, y, terms)
+            pts.count[IMPLICIT] += 1
         finite = True
         for k in range(6):
             pts.sigma[i, k] = terms[I_STRESS + k]
