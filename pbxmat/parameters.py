@@ -175,8 +175,13 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "hotspot": {
         "T_m": Field("K", lo=200.0, hi=2000.0, doc="melting temperature"),
         "L_f": _nonneg("J/kg", 1e7, "latent heat of melting (bound: above any solid's)"),
-        "kappa_v": _nonneg("1", 100.0, "sliding-velocity factor: 1/phi, phi the active "
-                                       "fraction of the crack population (bound: phi >= 1 %)"),
+        "kappa_v": Field("1", lo=1.0, hi=100.0,
+                         doc="sliding-velocity factor of the elastic slip: 1/phi, phi the active "
+                             "fraction of the crack population (bounds: 1 % <= phi <= 1)"),
+        "beta_p": _nonneg("1", 10.0, "factor of the crack-face sliding from the matrix's plastic "
+                                     "shear, v_c,p = beta_p 2 c sqrt(3) eps_p_dot (0: off)"),
+        "a_p": Field("1", lo=0.0, lo_open=True, hi=1.0,
+                     doc="active share of the cracks that carry the plastic sliding"),
         "eta_melt": _nonneg("Pa s", VISCOSITY_MAX, "melt viscosity"),
         "l_melt": _pos("m", MICRO_LENGTH_MAX, "melt layer width"),
         "b0": _pos("m", MICRO_LENGTH_MAX, "void cell outer radius"),

@@ -71,8 +71,9 @@ def test_half_width_of_a_gaussian():
 
 def test_runaway_onset_is_the_first_restart_that_runs_away(props):
     t = np.linspace(0.0, 300e-6, 151)
-    res = solve_crack_hotspot(props, t, np.full_like(t, 0.25 * 500e6),
-                              0.5 * np.minimum(t / 200e-6, 1), np.zeros_like(t))
+    shear = np.full_like(t, 0.25 * 500e6)
+    res = solve_crack_hotspot(props, t, shear, 0.5 * shear * 0.5 * np.minimum(t / 200e-6, 1),
+                              np.zeros_like(t))
     onset = runaway_onset(props, res)
     assert onset is not None and res.runaway_s is not None
     assert onset.t_s <= res.runaway_s  # friction-driven: the onset comes just before runaway
@@ -120,7 +121,8 @@ def test_runaway_onset_is_the_brute_force_first_running_state(props, second):
     decides it), at 1.3 m/s the second heating does."""
     t = np.linspace(0.0, 200e-6, 101)
     speed = np.where(t < 40e-6, 0.8, 0.0) + np.where((t > 100e-6) & (t < 160e-6), second, 0.0)
-    res = solve_crack_hotspot(props, t, np.full_like(t, 75e6), speed, np.zeros_like(t))
+    res = solve_crack_hotspot(props, t, np.full_like(t, 75e6), 0.5 * 75e6 * speed,
+                              np.zeros_like(t))
     running = [relax(props, res.mesh, res.states[i], horizon_s=1e-3).runaway
                for i in range(res.t.size)]
     onset = runaway_onset(props, res)
@@ -134,8 +136,8 @@ def test_runaway_onset_is_the_brute_force_first_running_state(props, second):
 
 def test_no_onset_for_a_mild_history(props):
     t = np.linspace(0.0, 100e-6, 51)
-    res = solve_crack_hotspot(props, t, np.full_like(t, 0.25 * 50e6), np.full_like(t, 0.1),
-                              np.zeros_like(t))
+    res = solve_crack_hotspot(props, t, np.full_like(t, 0.25 * 50e6),
+                              np.full_like(t, 0.5 * 0.25 * 50e6 * 0.1), np.zeros_like(t))
     assert res.runaway_s is None
     assert runaway_onset(props, res) is None
 

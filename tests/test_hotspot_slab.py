@@ -10,7 +10,7 @@ import pytest
 from pbxmat.errors import InputError
 from pbxmat.hotspot import HotspotProperties, solve_crack_hotspot, solve_wall_hotspot
 from pbxmat.hotspot.conduction import BANDWIDTH, CRACK, HeatSystem
-from pbxmat.hotspot.forcing import PiecewiseLinear
+from pbxmat.hotspot.forcing import PiecewiseForcing
 from pbxmat.hotspot.kinetics import enthalpy
 from pbxmat.hotspot.slab import slab_mesh, slab_source
 from pbxmat.parameters import load_parameters
@@ -27,9 +27,11 @@ MU = 0.25
 
 def ramp_forcing(t_end=300e-6, n=301):
     """The benchmark forcing: |sigma_n| = 500 MPa (face shear MU |sigma_n|), v_c ramping to
-    0.5 m/s at 200 us."""
+    0.5 m/s at 200 us; returns t, the face shear, the face flux MU |sigma_n| v_c / 2 and a zero
+    bulk heating."""
     t = np.linspace(0.0, t_end, n)
-    return t, np.full_like(t, MU * 500e6), 0.5 * np.minimum(t / 200e-6, 1.0), np.zeros_like(t)
+    shear = np.full_like(t, MU * 500e6)
+    return t, shear, 0.5 * shear * 0.5 * np.minimum(t / 200e-6, 1.0), np.zeros_like(t)
 
 
 def test_constant_flux_surface_solution(props):
@@ -37,7 +39,7 @@ def test_constant_flux_surface_solution(props):
     t = np.linspace(0.0, 100e-6, 101)
     sigma, v = 100e6, 0.08
     q = MU * sigma * v / 2.0
-    res = solve_crack_hotspot(inert, t, np.full_like(t, MU * sigma), np.full_like(t, v),
+    res = solve_crack_hotspot(inert, t, np.full_like(t, MU * sigma), np.full_like(t, q),
                               np.zeros_like(t), rtol=1e-7)
     exact = inert.T0 + 2.0 * q * np.sqrt(t / math.pi) / inert.effusivity
     late = t >= 2e-6
@@ -46,16 +48,16 @@ def test_constant_flux_surface_solution(props):
 
 
 def test_energy_balance_with_melting_and_reaction(props):
-    t, s, v, _ = ramp_forcing()
+    t, s, q, _ = ramp_forcing()
     tb = np.full_like(t, 2e5)
-    res = solve_crack_hotspot(props, t, s, v, tb)
+    res = solve_crack_hotspot(props, t, s, q, tb)
     assert res.melt_onset_s is not None and res.runaway_s is not None
     assert res.heat_released[-1] > 0.0
     imbalance = res.heat_stored - res.heat_in - res.heat_released
     assert np.max(np.abs(imbalance)) < 1e-8 * res.heat_stored[-1]
     # heat in = friction on one face + bulk heating of the slab, integrated exactly
     tt = res.t
-    friction = np.trapezoid(MU * 500e6 * np.interp(tt, t, v) / 2.0, tt)
+    friction = np.trapezoid(np.interp(tt, t, q), tt)
     bulk = props.rho * props.c_v * props.L_x * 2e5 * tt[-1]
     assert res.heat_in[-1] == pytest.approx(friction + bulk, rel=1e-3)
 
@@ -78,8 +80,8 @@ def test_melting_plateau_lasts_as_long_as_the_latent_heat(props):
 def test_surface_plateau_under_friction(props):
     """With friction kept through the melt the face rises much more slowly once it melts."""
     inert = props.with_values(Z=0.0)
-    t, s, v, tb = ramp_forcing()
-    res = solve_crack_hotspot(inert, t, s, v, tb)
+    t, s, q, tb = ramp_forcing()
+    res = solve_crack_hotspot(inert, t, s, q, tb)
     t_on = res.melt_onset_s
     rate = np.gradient(res.T_crack, res.t)
     before = np.interp(t_on - 10e-6, res.t, rate)
@@ -90,9 +92,9 @@ def test_surface_plateau_under_friction(props):
 
 @pytest.mark.parametrize("first_cell", [1e-8, 5e-8])
 def test_independent_of_first_cell(props, first_cell):
-    t, s, v, tb = ramp_forcing()
-    ref = solve_crack_hotspot(props, t, s, v, tb, first_cell_m=2e-8)
-    res = solve_crack_hotspot(props, t, s, v, tb, first_cell_m=first_cell)
+    t, s, q, tb = ramp_forcing()
+    ref = solve_crack_hotspot(props, t, s, q, tb, first_cell_m=2e-8)
+    res = solve_crack_hotspot(props, t, s, q, tb, first_cell_m=first_cell)
     assert res.melt_onset_s == pytest.approx(ref.melt_onset_s, rel=3e-3)
     assert res.runaway_s == pytest.approx(ref.runaway_s, rel=3e-3)
     common = ref.t[ref.T_crack < 700.0]  # before the steep rise of the runaway itself
@@ -103,8 +105,8 @@ def test_independent_of_first_cell(props, first_cell):
 
 def test_mesh_refinement_converges(props):
     inert = props.with_values(Z=0.0)
-    t, s, v, tb = ramp_forcing()
-    peaks = [solve_crack_hotspot(inert, t, s, v, tb, n_nodes=n, rtol=1e-7).T_crack
+    t, s, q, tb = ramp_forcing()
+    peaks = [solve_crack_hotspot(inert, t, s, q, tb, n_nodes=n, rtol=1e-7).T_crack
              for n in (20, 40, 80)]
     e1 = np.max(np.abs(peaks[0] - peaks[2]))
     e2 = np.max(np.abs(peaks[1] - peaks[2]))
@@ -115,7 +117,7 @@ def test_mesh_refinement_converges(props):
 def test_jacobian_is_banded(props):
     mesh = slab_mesh(props, 12, 1e-7)
     t = np.array([0.0, 1.0])
-    forcing = PiecewiseLinear(t, {"s": [5e8, 5e8], "v": [0.3, 0.3], "tb": [1e5, 1e5]})
+    forcing = PiecewiseForcing(t, {"s": [5e8, 5e8], "q": [7.5e7, 7.5e7], "tb": [1e5, 1e5]})
     source = slab_source(props, mesh, forcing, CRACK)
     system = HeatSystem(props, mesh, source)
     rng = np.random.default_rng(1)
@@ -135,10 +137,10 @@ def test_jacobian_is_banded(props):
 
 
 def test_rhs_call_ceiling_and_dense_agrees(props):
-    t, s, v, tb = ramp_forcing()
-    band = solve_crack_hotspot(props, t, s, v, tb, integrator="band")
-    dense = solve_crack_hotspot(props, t, s, v, tb, integrator="dense")
-    assert band.nfev < 2500 and band.njev < 120 and band.steps is None
+    t, s, q, tb = ramp_forcing()
+    band = solve_crack_hotspot(props, t, s, q, tb, integrator="band")
+    dense = solve_crack_hotspot(props, t, s, q, tb, integrator="dense")
+    assert band.nfev < 2500 and band.njev < 120 and 0 < band.steps < band.nfev
     assert band.rhs_calls < band.nfev + 6 * band.njev
     assert dense.runaway_s == pytest.approx(band.runaway_s, rel=1e-9)
 
@@ -146,10 +148,11 @@ def test_rhs_call_ceiling_and_dense_agrees(props):
 def test_explicit_reference_agrees(props):
     inert = props.with_values(Z=0.0)
     t = np.linspace(0.0, 20e-6, 21)
-    s, v = np.full_like(t, MU * 500e6), np.full_like(t, 0.5)
+    s = np.full_like(t, MU * 500e6)
+    q = 0.5 * s * 0.5
     kw = dict(n_nodes=20, first_cell_m=2e-7)
-    ref = solve_crack_hotspot(inert, t, s, v, np.zeros_like(t), integrator="explicit", **kw)
-    res = solve_crack_hotspot(inert, t, s, v, np.zeros_like(t), rtol=1e-7, **kw)
+    ref = solve_crack_hotspot(inert, t, s, q, np.zeros_like(t), integrator="explicit", **kw)
+    res = solve_crack_hotspot(inert, t, s, q, np.zeros_like(t), rtol=1e-7, **kw)
     assert np.max(np.abs(res.T_crack - ref.T_crack)) < 0.05
     assert ref.nfev == 4 * ref.steps
 
@@ -157,8 +160,8 @@ def test_explicit_reference_agrees(props):
 def test_melt_viscosity_layer_keeps_the_balance(props):
     viscous = props.with_values(Z=0.0, eta_melt=50.0)
     t = np.linspace(0.0, 200e-6, 201)
-    s, v = np.full_like(t, MU * 300e6), np.full_like(t, 0.5)
-    res = solve_crack_hotspot(viscous, t, s, v, np.zeros_like(t))
+    s = np.full_like(t, MU * 300e6)
+    res = solve_crack_hotspot(viscous, t, s, 0.5 * s * 0.5, np.zeros_like(t))  # v_c 0.5 m/s
     assert res.melt_complete_s is not None
     shear = max(MU * 300e6, viscous.eta_melt * 0.5 / viscous.l_melt)
     assert res.heat_in[-1] == pytest.approx(shear * 0.5 / 2.0 * t[-1], rel=1e-4)
@@ -170,7 +173,8 @@ def test_wall_share_and_wall_equals_crack_with_same_flux(props):
     t = np.linspace(0.0, 50e-6, 51)
     tau, v = np.full_like(t, 50e6), np.full_like(t, 2.0)
     wall = solve_wall_hotspot(props, t, tau, v, np.zeros_like(t))
-    crack = solve_crack_hotspot(props, t, 2.0 * props.wall_share * tau, v, np.zeros_like(t))
+    crack = solve_crack_hotspot(props, t, np.zeros_like(t), props.wall_share * tau * v,
+                                np.zeros_like(t))
     np.testing.assert_allclose(wall.T_wall, crack.T_crack, rtol=1e-6)
     with pytest.raises(AttributeError):
         _ = wall.T_crack
@@ -185,16 +189,16 @@ def test_bad_forcing_is_an_input_error(props):
 
 
 def test_restart_from_a_stored_state_continues_the_history(props):
-    t, s, v, tb = ramp_forcing(t_end=250e-6, n=251)
-    full = solve_crack_hotspot(props, t, s, v, tb, rtol=1e-7)
+    t, s, q, tb = ramp_forcing(t_end=250e-6, n=251)
+    full = solve_crack_hotspot(props, t, s, q, tb, rtol=1e-7)
     k = 150
-    rest = solve_crack_hotspot(props, t[k:], s[k:], v[k:], tb[k:], rtol=1e-7,
+    rest = solve_crack_hotspot(props, t[k:], s[k:], q[k:], tb[k:], rtol=1e-7,
                                state0=full.states[k])
     n = min(rest.t.size, full.t.size - k) - 1  # both may stop at the runaway
     np.testing.assert_allclose(rest.T_crack[:n], full.T_crack[k:k + n], atol=0.05)
     assert rest.melt_onset_s is None  # the face had melted before the restart
     with pytest.raises(InputError, match="state0"):
-        solve_crack_hotspot(props, t, s, v, tb, state0=full.states[k][:-1])
+        solve_crack_hotspot(props, t, s, q, tb, state0=full.states[k][:-1])
 
 
 def test_a_root_followed_by_a_second_one_near_it_does_not_stop_cvode():
@@ -206,10 +210,13 @@ def test_a_root_followed_by_a_second_one_near_it_does_not_stop_cvode():
     data = np.load(Path(__file__).parent / "data" / "tangent_melt_root_forcing.npz")
     props = HotspotProperties.from_parameters(load_parameters(
         overrides=["plasticity.alpha_p=0.35", "hotspot.kappa_v=20", "crack.K0=2.8e5"]))
-    args = (props, data["t"], data["shear"], data["sliding"], data["heating"])
+    args = (props, data["t"], data["shear"], 0.5 * data["shear"] * data["sliding"],
+            data["heating"])
     res = solve_crack_hotspot(*args)
     fine = solve_crack_hotspot(*args, rtol=1e-7)
     assert 0.0 < res.melt_onset_s < res.melt_complete_s < data["t"][-1]
     assert res.melt_complete_s == pytest.approx(fine.melt_complete_s, rel=1e-3)
-    assert res.T_crack.max() == pytest.approx(fine.T_crack.max(), rel=1e-4)
-    assert res.T_crack.max() > props.T_m  # the face melted through and heated on
+    # the peak over the integrator's steps; it moves by about 1e-4 between rtol 1e-5 and 1e-8
+    # (620.25, 620.31, 620.30, 620.32 K at 1e-5 ... 1e-8)
+    assert res.T_peak == pytest.approx(fine.T_peak, rel=2e-4)
+    assert res.T_peak > props.T_m  # the face melted through and heated on

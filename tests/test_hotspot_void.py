@@ -8,7 +8,7 @@ import pytest
 
 from pbxmat.hotspot import HotspotProperties, solve_void_hotspot
 from pbxmat.hotspot.conduction import HeatSystem
-from pbxmat.hotspot.forcing import PiecewiseLinear
+from pbxmat.hotspot.forcing import PiecewiseForcing
 from pbxmat.hotspot.sphere import void_mesh, void_source
 from pbxmat.parameters import load_parameters
 
@@ -30,7 +30,7 @@ def test_plastic_work_equals_gurson_compaction_work(props):
     """Shell integral of W(r) = (2/3) Y ln(1/f) |f_dot| / (1 - f) per unit cell volume."""
     mesh = void_mesh(props, props.f0)
     f, fdot, Y = 0.002, -300.0, 3e8
-    forcing = PiecewiseLinear(np.array([0.0, 1.0]), {"f": [f, f], "fd": [fdot, fdot],
+    forcing = PiecewiseForcing(np.array([0.0, 1.0]), {"f": [f, f], "fd": [fdot, fdot],
                                                      "Y": [Y, Y], "tb": [0.0, 0.0]},
                               signed=("fd",))
     full = props.with_values(chi=1.0)

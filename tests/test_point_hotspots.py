@@ -21,8 +21,9 @@ def test_hotspot_columns_and_bulk_baseline(params):
     h = res.history
     for col in ("T_crack [K]", "melt_fraction [-]", "T_void [K]", "hotspot_reaction [-]"):
         assert col in h
-    # friction adds heat on top of the bulk: the crack face is never below T_b
-    assert np.all(h["T_crack [K]"] >= h["T_bulk [K]"] - 1e-6)
+    # friction adds heat on top of the bulk: the crack face is never below T_b (to the hot
+    # spot's own tolerance: rtol 1e-5 of about 300 K)
+    assert np.all(h["T_crack [K]"] >= h["T_bulk [K]"] - 3e-3)
     assert h["T_crack [K]"].max() > h["T_bulk [K]"].max() + 1.0  # type IV cracks slide here
     assert res.summary["peak_T_crack_K"] == pytest.approx(h["T_crack [K]"].max(), rel=1e-9)
 

@@ -1,10 +1,12 @@
 """Hot-spot sub-models of docs/model.md section 7 and the critical hot-spot temperature (section
 10).
 
-Driven one way by the mechanics: forcing arrays on a time grid, linear in time between points.
+Driven one way by the mechanics: forcing arrays on a time grid, linear in time between points,
+or the derivative of a monotone cubic through the samples of their integral
+(``pbxmat.hotspot.forcing.Integral``).
 
 >>> props = HotspotProperties.from_parameters(load_parameters())
->>> crack = solve_crack_hotspot(props, t, sigma_n_abs, v_c, dTb_dt)      # docs/model.md section 7.1
+>>> crack = solve_crack_hotspot(props, t, tau_f, q_face, dTb_dt)         # docs/model.md section 7.1
 >>> void = solve_void_hotspot(props, t, f_c, f_c_dot, Y_M, dTb_dt)       # docs/model.md section 7.2
 >>> wall = solve_wall_hotspot(props, t, tau_wall_abs, v_z_abs, dTb_dt)   # docs/model.md section 7.3
 >>> onset = runaway_onset(props, crack)                                  # docs/model.md section 10

@@ -32,7 +32,7 @@ import sksundae as sun
 from numba import njit
 
 from pbxmat.errors import InputError, SolverError
-from pbxmat.hotspot.forcing import PiecewiseLinear
+from pbxmat.hotspot.forcing import PiecewiseForcing
 from pbxmat.hotspot.kinetics import MELT_WIDTH_K, enthalpy, temperature, temperature_of
 from pbxmat.hotspot.mesh import FVMesh
 from pbxmat.hotspot.properties import HotspotProperties
@@ -80,12 +80,13 @@ class Source(NamedTuple):
     """The power delivered into the control volumes (docs/model.md sections 7.1-7.3), compiled.
 
     kind NO_SOURCE (r_in3 fixed), SURFACE (a slab's face heat and bulk heating) or VOID (the
-    collapsing void shell); the forcing channels on the grid t (values (nt, nch), slopes
-    (nt - 1, nch); the last channel is the bulk heating rate [K/s]); face CRACK (q =
-    tau_f v_c / 2, tau_f the face friction stress), CRACK_MELT (the melt-viscosity variant,
-    deposited over a layer once ``layer_on[0]``), WALL (q = share |tau| |v|); bulk rho c_v V_i;
-    layer weights; void: x_b [m^3], f_min [-], chi [-], eta_void [Pa s] and the volume share of
-    each control volume.
+    collapsing void shell); the forcing channels on the grid t (values (nt, nch), slopes and
+    curvatures (nt - 1, nch): values[i] + slopes[i] tau + curvatures[i] tau^2 in interval i; the
+    last channel is the bulk heating rate [K/s]); face CRACK (channels: the face friction stress
+    tau_f and the face flux q), CRACK_MELT (the melt-viscosity variant at the sliding speed
+    v = 2 q / tau_f, deposited over a layer once ``layer_on[0]``), WALL (q = share |tau| |v|);
+    bulk rho c_v V_i; layer weights; void: x_b [m^3], f_min [-], chi [-], eta_void [Pa s] and
+    the volume share of each control volume.
     """
 
     kind: int
@@ -93,6 +94,7 @@ class Source(NamedTuple):
     t: np.ndarray
     values: np.ndarray
     slopes: np.ndarray
+    curvatures: np.ndarray
     face: int
     eta_melt: float
     l_melt: float
@@ -143,11 +145,14 @@ class Event:
 @dataclass
 class Trajectory:
     """Raw integrator output: state at the output times (and at a terminal event); ``steps``
-    counts the RK4 reference's steps (None for CVODE); ``sundials_warnings`` the warnings
-    CVODE printed (kept off stdout, pbxmat.sundials_output)."""
+    counts the integrator's own steps; ``peak_face_T`` [K] and ``peak_face_t`` [s] the hottest
+    face node over those steps and the outputs (a peak between two outputs included);
+    ``sundials_warnings`` the warnings CVODE printed (kept off stdout, pbxmat.sundials_output)."""
 
     t: np.ndarray
     states: np.ndarray
+    peak_face_T: float = -math.inf
+    peak_face_t: float = math.nan
     event_times: dict[str, float] = field(default_factory=dict)
     stopped_by: str | None = None
     nfev: int = 0
@@ -160,7 +165,7 @@ class Trajectory:
 # -- compiled kernels --------------------------------------------------------------------------
 @njit(cache=True)
 def forcing_at(src: Source, time: float, out: np.ndarray) -> None:
-    """The forcing channels at ``time`` [s], linear between grid points, held outside."""
+    """The forcing channels at ``time`` [s]: the interval's quadratic, held outside the grid."""
     t = src.t
     n = t.size
     if time <= t[0]:
@@ -170,8 +175,9 @@ def forcing_at(src: Source, time: float, out: np.ndarray) -> None:
         out[:] = src.values[n - 1]
         return
     i = np.searchsorted(t, time, side="right") - 1
+    tau = time - t[i]
     for c in range(out.size):
-        out[c] = src.values[i, c] + (time - t[i]) * src.slopes[i, c]
+        out[c] = src.values[i, c] + tau * (src.slopes[i, c] + tau * src.curvatures[i, c])
 
 
 @njit(cache=True)
@@ -198,9 +204,10 @@ def source_power(src: Source, hk: HeatKernel, time: float, power: np.ndarray) ->
         if src.face == WALL:
             q = src.share * f[0] * f[1]
         elif src.face == CRACK_MELT:
-            q = max(f[0], src.eta_melt * f[1] / src.l_melt) * f[1] * 0.5
+            v = 2.0 * f[1] / f[0] if f[0] > 0.0 else 0.0
+            q = max(f[0], src.eta_melt * v / src.l_melt) * v * 0.5
         else:
-            q = f[0] * f[1] * 0.5
+            q = f[1]
         if src.layer_on[0]:
             for i in range(n):
                 power[i] += q * src.layer[i]
@@ -406,19 +413,21 @@ def no_source(mesh: FVMesh, r_in3: float = 0.0) -> Source:
     """No power at all, the geometry frozen at the inner radius cubed r_in3 [m^3] (restarts)."""
     empty = np.zeros((2, 1))
     return Source(kind=NO_SOURCE, r_in3=float(r_in3), t=np.array([0.0, 1.0]), values=empty,
-                  slopes=empty[:1], face=CRACK, eta_melt=0.0, l_melt=1.0, share=0.0,
-                  bulk=np.zeros(mesh.n), layer=np.zeros(mesh.n),
+                  slopes=empty[:1], curvatures=empty[:1], face=CRACK, eta_melt=0.0,
+                  l_melt=1.0, share=0.0, bulk=np.zeros(mesh.n), layer=np.zeros(mesh.n),
                   layer_on=np.zeros(1, np.int64), x_b=0.0, f_min=0.0, chi=0.0, eta_void=0.0,
                   vol_share=np.zeros(mesh.n))
 
 
 def forcing_source(kind: int, mesh: FVMesh, props: HotspotProperties,
-                   forcing: PiecewiseLinear, **fields: object) -> Source:
+                   forcing: PiecewiseForcing, **fields: object) -> Source:
     """A Source of ``kind`` driven by ``forcing`` (its last channel the bulk heating rate
     [K/s]); ``fields`` set the kind's constants (face, layer, f_min, ...)."""
     base = no_source(mesh)._replace(
         kind=kind, t=forcing.t, values=np.ascontiguousarray(forcing.values),
-        slopes=np.ascontiguousarray(forcing.slopes), bulk=props.rho * props.c_v * mesh.volumes)
+        slopes=np.ascontiguousarray(forcing.slopes),
+        curvatures=np.ascontiguousarray(forcing.curvatures),
+        bulk=props.rho * props.c_v * mesh.volumes)
     return base._replace(**fields)
 
 
@@ -505,25 +514,24 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
     t_end = float(t_out[-1])
     out_t = [float(t_out[0])]
     out_y = [np.array(state0, dtype=float)]
-    traj = Trajectory(t=np.empty(0), states=np.empty(0), steps=None)
+    traj = Trajectory(t=np.empty(0), states=np.empty(0), steps=0)
+    _track_peak(system, traj, out_t[0], out_y[0])
     nfev_done = njev_done = 0
     res = solver.init_step(float(t_out[0]), np.array(state0, dtype=float))
-    # normal mode: CVODE steps on its own (never past t_end) and interpolates each output,
-    # returning early at a root (status 2).  The first call after a (re)start is one step
-    # towards t_end, so that CVODE sizes its first step from t_end and not from the next output
-    fresh = True
+    # one step at a time towards t_end (never past it), each output interpolated inside the
+    # step that passed it, so that the face's peak is seen at CVODE's own steps (not only at
+    # the outputs) and the step sizes do not depend on the outputs; a root returns early
+    # (status 2)
     t_now = float(t_out[0])
     j = 1
     while j < t_out.size:
-        if fresh:
-            res = solver.step(t_end, method="onestep", tstop=t_end)
-            fresh = False
-        else:
-            res = solver.step(float(t_out[j]), tstop=t_end)
+        res = solver.step(t_end, method="onestep", tstop=t_end)
         if not res.success:  # res.t is not set on every failure: report the last time reached
             raise SolverError(f"CVODE: {res.message}", time_s=max(float(res.t), t_now),
                               point=point, variable="T")
         t_now = float(res.t)
+        traj.steps += 1
+        _track_peak(system, traj, t_now, res.y)
         while j < t_out.size and t_out[j] <= t_now:
             if t_out[j] == t_now:
                 out_y.append(np.array(res.y, dtype=float))
@@ -533,6 +541,7 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
                     raise SolverError(f"CVODE output interpolation: {inner.message}",
                                       time_s=float(t_out[j]), point=point)
                 out_y.append(np.array(inner.y, dtype=float))
+                _track_peak(system, traj, float(t_out[j]), out_y[-1])
             out_t.append(float(t_out[j]))
             j += 1
         if res.status != 2:
@@ -558,13 +567,20 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
         nfev_done += res.nfev
         njev_done += res.njev
         res = solver.init_step(t_now, np.array(res.y, dtype=float))
-        fresh = True
     traj.t = np.array(out_t)
     traj.states = np.array(out_y)
     traj.nfev = nfev_done + int(res.nfev)
     traj.njev = njev_done + int(res.njev)
     traj.rhs_calls = system.calls - calls0
     return traj
+
+
+def _track_peak(system: HeatSystem, traj: Trajectory, t: float, state: np.ndarray) -> None:
+    """Keep the hottest face-node temperature [K] seen so far, and its time [s]."""
+    hk = system.kernel
+    T = temperature_of(float(state[0]), hk.T_m, hk.latent_K, hk.melt_width)
+    if T > traj.peak_face_T:
+        traj.peak_face_T, traj.peak_face_t = T, t
 
 
 def integrate_explicit(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *,
@@ -602,6 +618,7 @@ def integrate_explicit(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray
 
     out_t, out_y = [float(t_out[0])], [y.copy()]
     t = float(t_out[0])
+    _track_peak(system, traj, t, y)
     g_old = g_values(t, y)
     for t_next in t_out[1:]:
         n_sub = max(1, math.ceil((t_next - t) / dt))
@@ -628,11 +645,13 @@ def integrate_explicit(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray
                     traj.stopped_by = ev.name
                     out_t.append(t + w * h)
                     out_y.append(y + w * (y_new - y))
+                    _track_peak(system, traj, out_t[-1], out_y[-1])
             if traj.stopped_by is not None:
                 traj.t, traj.states = np.array(out_t), np.array(out_y)
                 traj.rhs_calls = system.calls - calls0
                 return traj
             y, t, g_old = y_new, t + h, g_new
+            _track_peak(system, traj, t, y)
         if not np.all(np.isfinite(y)):
             raise SolverError("explicit RK4 reference went non-finite (step too long)",
                               time_s=t, point="hotspot", variable="T")

@@ -39,11 +39,13 @@ class HotspotResult:
     heat_in, heat_stored, heat_released : ndarray
         Heat delivered by the sources, heat stored (rho c_v (u - u(0)) integrated) and reaction
         heat released, since the start [J/m^2 for slabs (per face), J per void cell].
+    T_peak, t_peak : float
+        The hottest the face node got [K] and when [s], over the integrator's own steps and the
+        outputs (a peak between two outputs included).
     nfev, njev : int
         Right-hand-side calls counted by CVODE (4 per RK4 step) and Jacobian evaluations.
     steps : int or None
-        Internal steps of the RK4 reference; None for CVODE (its normal mode does not report
-        them).
+        Internal steps of the integrator.
     rhs_calls : int
         All right-hand-side calls, including those of the finite-difference Jacobians.
     states : ndarray
@@ -67,6 +69,8 @@ class HotspotResult:
     melt_onset_s: float | None
     melt_complete_s: float | None
     runaway_s: float | None
+    T_peak: float
+    t_peak: float
     heat_in: np.ndarray
     heat_stored: np.ndarray
     heat_released: np.ndarray
@@ -143,6 +147,7 @@ def build_result(kind: str, props: HotspotProperties, system: HeatSystem, traj: 
         melt_onset_s=traj.event_times.get("melt_onset"),
         melt_complete_s=traj.event_times.get("melt_complete"),
         runaway_s=traj.event_times.get("runaway"),
+        T_peak=float(traj.peak_face_T), t_peak=float(traj.peak_face_t),
         heat_in=traj.states[:, -1] - traj.states[0, -1],
         heat_stored=(u - u[0]) @ cap, heat_released=(y - y[0]) @ rq,
         nfev=traj.nfev, njev=traj.njev, steps=traj.steps, rhs_calls=traj.rhs_calls,

@@ -24,7 +24,7 @@ import numpy as np
 
 from pbxmat.errors import InputError
 from pbxmat.hotspot.conduction import VOID, HeatSystem, Source, forcing_source
-from pbxmat.hotspot.forcing import PiecewiseLinear
+from pbxmat.hotspot.forcing import Integral, PiecewiseForcing
 from pbxmat.hotspot.kinetics import MELT_WIDTH_K
 from pbxmat.hotspot.mesh import FVMesh, graded_nodes
 from pbxmat.hotspot.properties import HotspotProperties
@@ -61,7 +61,7 @@ def void_mesh(props: HotspotProperties, f0: float, n_nodes: int = N_NODES,
     return FVMesh.sphere(r_void0 + graded_nodes(props.b0 - r_void0, n_nodes, first_cell_m))
 
 
-def void_source(props: HotspotProperties, mesh: FVMesh, forcing: PiecewiseLinear,
+def void_source(props: HotspotProperties, mesh: FVMesh, forcing: PiecewiseForcing,
                 f_min: float) -> Source:
     """The void shell's Source (the module docstring) from the forcing channels f_c [-],
     df_c/dt [1/s], Y_M [Pa] and the bulk heating [K/s]; frozen below f_min [-]."""
@@ -72,13 +72,14 @@ def void_source(props: HotspotProperties, mesh: FVMesh, forcing: PiecewiseLinear
 
 def solve_void_hotspot(props: HotspotProperties, t: np.ndarray, porosity: np.ndarray,
                        porosity_rate_1_s: np.ndarray, matrix_yield_Pa: np.ndarray,
-                       bulk_heating_K_s: np.ndarray, *, f0: float | None = None,
+                       bulk_heating_K_s: np.ndarray | Integral, *, f0: float | None = None,
                        f_min: float | None = None, n_nodes: int = N_NODES,
                        first_cell_m: float = FIRST_CELL_M, rtol: float = 1e-5,
                        atol_T: float = 1e-3, atol_y: float = 1e-9, integrator: str = "band",
                        explicit_dt: float | None = None, stop_at_runaway: bool = True,
                        melt_width_K: float = MELT_WIDTH_K, max_num_steps: int = 200_000,
-                       state0: np.ndarray | None = None) -> HotspotResult:
+                       state0: np.ndarray | None = None,
+                       t_out: np.ndarray | None = None) -> HotspotResult:
     """Void-collapse hot spot in the Lagrangian volume coordinate (docs/model.md section 7.2).
 
     Parameters
@@ -92,8 +93,9 @@ def solve_void_hotspot(props: HotspotProperties, t: np.ndarray, porosity: np.nda
         df_c/dt [1/s] (negative in collapse; the work uses its magnitude).
     matrix_yield_Pa : ndarray
         Matrix yield strength Y_M [Pa], >= 0.
-    bulk_heating_K_s : ndarray
-        Bulk mechanical heating (dT_b/dt)_mech [K/s], any sign.
+    bulk_heating_K_s : ndarray or Integral
+        Bulk mechanical heating (dT_b/dt)_mech [K/s], any sign, or the samples of its integral
+        [K] (``pbxmat.hotspot.forcing.Integral``).
     f0 : float, optional
         Porosity of the initial configuration (default ``props.f0``); fixes X_b = b0^3 (1 - f0).
     f_min : float, optional
@@ -101,7 +103,7 @@ def solve_void_hotspot(props: HotspotProperties, t: np.ndarray, porosity: np.nda
     n_nodes, first_cell_m : int, float
         Shell mesh: node count and first radial cell [m].
     rtol, atol_T, atol_y, integrator, explicit_dt, stop_at_runaway, melt_width_K, max_num_steps, \
-state0
+state0, t_out
         As for :func:`pbxmat.hotspot.slab.solve_crack_hotspot`.
 
     Returns
@@ -115,10 +117,10 @@ state0
         raise InputError(f"void hot spot f0 = {f0!r}: allowed 0 < f0 < 1")
     if not 0.0 < f_min <= f0:
         raise InputError(f"void hot spot f_min = {f_min!r}: allowed 0 < f_min <= f0")
-    forcing = PiecewiseLinear(t, {"porosity": porosity, "porosity_rate_1_s": porosity_rate_1_s,
-                                  "matrix_yield_Pa": matrix_yield_Pa,
-                                  "bulk_heating_K_s": bulk_heating_K_s},
-                              signed=("porosity_rate_1_s", "bulk_heating_K_s"))
+    forcing = PiecewiseForcing(t, {"porosity": porosity, "porosity_rate_1_s": porosity_rate_1_s,
+                                   "matrix_yield_Pa": matrix_yield_Pa,
+                                   "bulk_heating_K_s": bulk_heating_K_s},
+                               signed=("porosity_rate_1_s", "bulk_heating_K_s"))
     if np.any(forcing.values[:, 0] >= 1.0):
         raise InputError("void hot spot porosity: allowed 0 <= porosity < 1")
     mesh = void_mesh(props, f0, n_nodes, first_cell_m)
@@ -129,7 +131,7 @@ state0
     def r_in3_of(times: np.ndarray) -> np.ndarray:
         return np.array([system.power(float(s))[1] for s in times])
 
-    return run_system("void", props, system, restart_state(system, state0), forcing.t,
-                      r_in3_of, events=events, integrator=integrator, rtol=rtol,
-                      atol_T=atol_T, atol_y=atol_y, max_num_steps=max_num_steps,
-                      explicit_dt=explicit_dt)
+    return run_system("void", props, system, restart_state(system, state0),
+                      forcing.t if t_out is None else t_out, r_in3_of, events=events,
+                      integrator=integrator, rtol=rtol, atol_T=atol_T, atol_y=atol_y,
+                      max_num_steps=max_num_steps, explicit_dt=explicit_dt)

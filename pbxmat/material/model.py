@@ -52,6 +52,8 @@ from pbxmat.material.state import (
     I_N1,
     I_N3,
     I_P,
+    I_QEL,
+    I_QP,
     I_RATE,
     I_RHO,
     I_SIGDOT,
@@ -66,8 +68,11 @@ from pbxmat.material.state import (
     I_TB,
     I_TMECHDOT,
     I_TYPE,
+    I_VEL,
+    I_VP,
     I_WAVE,
     I_WCR,
+    I_WFRIC,
     I_WP,
     I_WVE,
     I_YM,
@@ -76,6 +81,7 @@ from pbxmat.material.state import (
     S_C,
     S_E,
     S_EPSP,
+    S_FACEHEAT,
     S_FC,
     S_FSH,
     S_LAM,
@@ -90,6 +96,7 @@ from pbxmat.material.state import (
     S_TMECH,
     S_WCR,
     S_WCRWORK,
+    S_WFRIC,
     S_WP,
     S_WVE,
     S_WWORK,
@@ -160,6 +167,9 @@ class MaterialConstants(NamedTuple):
     n_b: float             # burn-rate pressure exponent [-]
     N_c: float             # crack number density [1/m^3]
     slip_factor: float     # 16 (1 - nu) / (3 pi (2 - nu)) [-]
+    kappa_v: float         # sliding-speed factor of the elastic slip, 1/(active share) [-]
+    beta_p: float          # factor of the sliding from the plastic shear [-]
+    a_p: float             # active share of the cracks that carry it [-]
     reactive: bool         # reaction terms on (False: the inert run of the P-jump criterion)
 
     @classmethod
@@ -180,7 +190,9 @@ class MaterialConstants(NamedTuple):
             rho_s0=params.rho_s0, c_B=params.c_B, s_H=eq.s_H, Gamma_s=eq.Gamma_s,
             p_spall=eq.p_spall, c_v=th.c_v, chi=th.chi, Z=re.Z, T_a=re.T_a, Q_r=re.Q_r,
             r0=re.r0, n_b=re.n_b, N_c=thermal.crack_density(nu, cr.a_cr),
-            slip_factor=16.0 * (1.0 - nu) / (3.0 * math.pi * (2.0 - nu)), reactive=reactive)
+            slip_factor=16.0 * (1.0 - nu) / (3.0 * math.pi * (2.0 - nu)),
+            kappa_v=params.hotspot.kappa_v, beta_p=params.hotspot.beta_p, a_p=params.hotspot.a_p,
+            reactive=reactive)
 
 
 # -- kernels of one point ------------------------------------------------------------------------
@@ -208,7 +220,7 @@ def slip(sigma1: float, sigma3: float, c: float, mu: float, K: MaterialConstants
     """Mean slip of a closed penny crack on the friction plane [m] (docs/model.md section 7.1).
 
     delta = 16 (1-nu) / (3 pi (2-nu)) <tau - mu |sigma_n|> c / G_eff with the friction mu in
-    force.  The sliding speed is kappa_v max(d delta/dt, 0), taken from the history.
+    force.  Its rate is :func:`slip_rate`.
     """
     G_eff = K.G / (1.0 + (c / K.a_cr) ** 3)
     return K.slip_factor * slip_drive(sigma1, sigma3, mu) * c / G_eff
@@ -382,11 +394,15 @@ def rates_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: MaterialConstant
     for k in range(6):
         info[I_SIGDOT + k] = s_dot[k] - (p_dot if k < 3 else 0.0)
 
-    # bulk temperature (docs/model.md section 8)
+    # crack-face friction (docs/model.md section 7.1): its heat per volume leaves the bulk heating
+    slip_dot = slip_rate(info, K)
+    friction_power = crack_face_friction(info, slip_dot, K)
+
+    # bulk temperature (docs/model.md section 8): all of the reaction heat enters T_b (v4)
     tr_Dp = info[I_DP] + info[I_DP + 1] + info[I_DP + 2]
     T_mech_dot = thermal.mechanical_heating(K.chi, info[I_WP], info[I_WVE], info[I_WCR],
-                                            K.Gamma_s, info[I_RHO], K.c_v, info[I_TB], tr_D,
-                                            tr_Dp)
+                                            friction_power, K.Gamma_s, info[I_RHO], K.c_v,
+                                            info[I_TB], tr_D, tr_Dp)
     info[I_TMECHDOT] = T_mech_dot
     info[I_EPSDOTEFF] = eps_dot_eff
 
@@ -399,7 +415,7 @@ def rates_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: MaterialConstant
     ydot[S_EPSP] = info[I_EPDOT]
     ydot[S_RHO] = rho_dot
     ydot[S_E] = e_dot
-    ydot[S_TB] = T_mech_dot + K.Q_r * info[I_LAMADOT] / K.c_v
+    ydot[S_TB] = T_mech_dot + K.Q_r * info[I_LAMDOT] / K.c_v
     ydot[S_LAMA] = info[I_LAMADOT]
     ydot[S_LAM] = info[I_LAMDOT]
     ydot[S_TMECH] = T_mech_dot
@@ -409,21 +425,19 @@ def rates_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: MaterialConstant
     ydot[S_WCR] = info[I_WCR]
     ydot[S_WCRWORK] = W_cr_work
     ydot[S_RATE] = (eps_dot_eff - y[S_RATE]) / K.tau_rate
-    ydot[S_SLIDE] = _sliding_rate(y, info, K)
+    ydot[S_SLIDE] = _sliding_rate(y[S_SLIDE], info, K)
+    ydot[S_WFRIC] = friction_power
+    ydot[S_FACEHEAT] = info[I_QEL] + info[I_QP]
 
 
 @njit(cache=True)
-def _sliding_rate(y: np.ndarray, info: np.ndarray, K: MaterialConstants) -> float:
-    """d(sliding)/dt [1/s] (docs/model.md section 7.1, v3), from the stress rate in ``info``.
+def slip_rate(info: np.ndarray, K: MaterialConstants) -> float:
+    """d delta/dt [m/s] of the mean slip of the dominant closed crack (docs/model.md section 7.1),
+    from the state's terms and the stress rate in ``info``; also written into info.
 
-    The slip rate d delta/dt = (k_s / G) [(1 + x) c d<drive>/dt + (1 + 4x) <drive> c_dot]
-    (x = (c/a_cr)^3; the drive's rate at the friction in force, from the principal stresses'
-    rates n . sigma_dot . n) goes into info.  A closed crack in shear friction (type IV) whose
-    slip grows starts sliding: the state relaxes to 1 over tau_rate; one that locks or opens
-    (any other type) sticks again: it relaxes to 0; a type-IV crack whose slip does not grow
-    keeps its state inside [0, 1] and relaxes back into it from outside.  The last rule makes
-    [0, 1] attracting in every regime: without it, a BDF step across the switch between the
-    regimes could leave the state at 33 with a zero rate (docs/model.md section 7.1).
+    d delta/dt = (k_s / G) [(1 + x) c d<drive>/dt + (1 + 4x) <drive> c_dot], x = (c/a_cr)^3,
+    the drive <R_m S + mu pbar> at the friction in force and its rate from the principal
+    stresses' rates n . sigma_dot . n.
     """
     c, c_dot, mu = info[I_C], info[I_CDOT], info[I_MU]
     sigma_dot = info[I_SIGDOT:I_SIGDOT + 6]
@@ -433,13 +447,64 @@ def _sliding_rate(y: np.ndarray, info: np.ndarray, K: MaterialConstants) -> floa
     drive_rate = 0.5 * (rate1 - rate3) * math.sqrt(1.0 + mu**2) + 0.5 * mu * (rate1 + rate3) \
         if drive > 0.0 else 0.0
     x = (c / K.a_cr) ** 3
-    slip_rate = K.slip_factor / K.G * ((1.0 + x) * c * drive_rate
-                                       + (1.0 + 4.0 * x) * drive * c_dot)
-    info[I_SLIPRATE] = slip_rate
-    state = y[S_SLIDE]
+    rate = K.slip_factor / K.G * ((1.0 + x) * c * drive_rate + (1.0 + 4.0 * x) * drive * c_dot)
+    info[I_SLIPRATE] = rate
+    return rate
+
+
+@njit(cache=True)
+def crack_face_friction(info: np.ndarray, slip_dot: float, K: MaterialConstants) -> float:
+    """The friction heat of the closed shear crack's faces (docs/model.md section 7.1, v4); writes
+    the sliding speeds and the capped face fluxes into info and returns the heat per volume
+    [W/m^3] that the faces take out of the bulk heating.
+
+    Only a closed crack in shear friction (type IV, contact stress > 0) slides.  Two sources:
+
+    - the elastic slip, v_c,el = kappa_v <d delta/dt> on the share 1/kappa_v of the cracks:
+      q_el = min(tau_f v_c,el / 2, kappa_v chi W_cr / S_v), so that its heat per volume
+      S_v q_el / kappa_v never exceeds the crack-growth dissipation chi W_cr;
+    - the matrix's plastic shear, v_c,p = beta_p 2 c sqrt(3) eps_p_dot on the share a_p:
+      q_p = min(tau_f v_c,p / 2, chi sigma:D_p / (a_p S_v)), heat per volume a_p S_v q_p <= the
+      plastic heating;
+
+    with tau_f = mu |sigma_n| (mu the friction in force) and S_v = 2 pi c^2 N_c.  Both are shares
+    of the dissipation the bulk heating already counts, so energy is counted once and the face
+    heat never exceeds the crack work plus the plastic work.
+    """
+    c = info[I_C]
+    tau_f = info[I_MU] * info[I_CONTACT]
+    v_el = 0.0
+    v_p = 0.0
+    if tau_f > 0.0:
+        v_el = K.kappa_v * max(slip_dot, 0.0)
+        v_p = K.beta_p * 2.0 * c * math.sqrt(3.0) * info[I_EPDOT]
+    S_v = 2.0 * math.pi * c**2 * K.N_c
+    q_el = min(0.5 * tau_f * v_el, K.kappa_v * K.chi * info[I_WCR] / S_v)
+    q_p = min(0.5 * tau_f * v_p, K.chi * info[I_WP] / (K.a_p * S_v))
+    info[I_VEL] = v_el
+    info[I_VP] = v_p
+    info[I_QEL] = q_el
+    info[I_QP] = q_p
+    power = S_v * (q_el / K.kappa_v + K.a_p * q_p)
+    info[I_WFRIC] = power
+    return power
+
+
+@njit(cache=True)
+def _sliding_rate(state: float, info: np.ndarray, K: MaterialConstants) -> float:
+    """d(sliding)/dt [1/s] of the friction state ``state`` (docs/model.md section 7.1, v3), from
+    the sliding speeds in ``info`` (:func:`crack_face_friction`).
+
+    A closed crack in shear friction (type IV) whose faces slide (elastic slip growing, or the
+    matrix's plastic shear) starts sliding: the state relaxes to 1 over tau_rate; one that locks
+    or opens (any other type) sticks again: it relaxes to 0; a type-IV crack that does not slide
+    keeps its state inside [0, 1] and relaxes back into it from outside.  The last rule makes
+    [0, 1] attracting in every regime: without it, a BDF step across the switch between the
+    regimes could leave the state at 33 with a zero rate (docs/model.md section 7.1).
+    """
     if info[I_TYPE] != 4:
         return -state / K.tau_rate
-    if slip_rate > 0.0:
+    if info[I_SLIPRATE] > 0.0 or info[I_VP] > 0.0:
         return (1.0 - state) / K.tau_rate
     return (min(max(state, 0.0), 1.0) - state) / K.tau_rate
 
@@ -573,7 +638,8 @@ class MaterialModel:
                     "eps_p": 1e-10, "plastic_strain": 1e-10, "rho": 1e-7, "e_int": 1e-4,
                     "T_b": 1e-6, "lam_a": 1e-14, "lam": 1e-14, "T_mech": 1e-6, "W_work": 1e-2,
                     "W_ve": 1e-2, "W_p": 1e-2, "W_cr": 1e-2, "W_cr_work": 1e-2,
-                    "rate_seen": 1e-6 * max(1.0, strain_rate), "sliding": 1e-6}
+                    "rate_seen": 1e-6 * max(1.0, strain_rate), "sliding": 1e-6,
+                    "W_fric": 1e-2, "face_heat": 1e-4}
         atol = np.empty(self.layout.size)
         for slot in self.layout.slots:
             atol[self._sl[slot.name]] = per_slot[slot.name] * scale

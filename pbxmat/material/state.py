@@ -52,6 +52,10 @@ SLOTS = (
     Slot("rate_seen", 1, "1/s", "effective strain rate seen by the crack-speed law (lagged)"),
     Slot("sliding", 1, "-", "friction state of the dominant crack: 0 static (mu_s), 1 sliding "
          "(mu_d)"),
+    Slot("W_fric", 1, "J/m^3", "crack-face friction heat per volume, both terms (integral of "
+         "friction_power)"),
+    Slot("face_heat", 1, "J/m^2", "friction heat into one face of a hot-spot forming crack "
+         "(integral of face_flux)"),
 )
 
 INFO_SLOTS = (
@@ -103,6 +107,16 @@ INFO_SLOTS = (
     Slot("T_mech_rate", 1, "K/s", "mechanical bulk heating rate (dT_b/dt)_mech"),
     Slot("eps_dot_eff", 1, "1/s", "effective strain rate sqrt(3/2 D':D')"),
     Slot("slip_rate", 1, "m/s", "rate of the mean slip d delta/dt of the dominant crack"),
+    Slot("sliding_speed_el", 1, "m/s", "face sliding speed of the elastic slip v_c,el = kappa_v "
+         "<d delta/dt> (closed shear crack, type IV)"),
+    Slot("sliding_speed_p", 1, "m/s", "face sliding speed from the matrix's plastic shear v_c,p = "
+         "beta_p 2 c sqrt(3) eps_p_dot (type IV)"),
+    Slot("face_flux_el", 1, "W/m^2", "friction flux into one face from the elastic slip, capped "
+         "by the crack dissipation"),
+    Slot("face_flux_p", 1, "W/m^2", "friction flux into one face from the plastic shear, capped "
+         "by the plastic heating"),
+    Slot("friction_power", 1, "W/m^3", "crack-face friction heat per volume S_v q_el / kappa_v + "
+         "a_p S_v q_p, taken out of the bulk heating"),
 )
 
 
@@ -155,7 +169,7 @@ INFO_LAYOUT = StateLayout(INFO_SLOTS)
 
 #: first index of each state slot (compile-time constants of the kernels)
 S_STRAIN, S_SN, S_C, S_FC, S_FSH, S_EPSP, S_PSTRAIN, S_RHO, S_E, S_TB, S_LAMA, S_LAM, \
-    S_TMECH, S_WWORK, S_WVE, S_WP, S_WCR, S_WCRWORK, S_RATE, S_SLIDE = (
+    S_TMECH, S_WWORK, S_WVE, S_WP, S_WCR, S_WCRWORK, S_RATE, S_SLIDE, S_WFRIC, S_FACEHEAT = (
         STATE_LAYOUT.start(s.name) for s in SLOTS)
 STATE_SIZE = STATE_LAYOUT.size
 
@@ -164,5 +178,5 @@ I_STRESS, I_DEV, I_DP, I_P, I_DPDRHO, I_DPDE, I_DPDF, I_SIGE, I_YM, I_FSTAR, I_D
     I_CDOT, I_TYPE, I_K, I_SIGN, I_TAU, I_CONTACT, I_SLIP, I_WVE, I_WP, I_WCR, I_EPDOT, \
     I_FCDOT, I_FSHDOT, I_LAMADOT, I_LAMDOT, I_TB, I_A, I_KT, I_RHO, I_WAVE, I_STIFF, I_RATE, \
     I_MU, I_LOCK, I_LOCKTH, I_TAUEFF, I_N1, I_N3, I_SIGDOT, I_TMECHDOT, I_EPSDOTEFF, \
-    I_SLIPRATE = (INFO_LAYOUT.start(s.name) for s in INFO_SLOTS)
+    I_SLIPRATE, I_VEL, I_VP, I_QEL, I_QP, I_WFRIC = (INFO_LAYOUT.start(s.name) for s in INFO_SLOTS)
 INFO_SIZE = INFO_LAYOUT.size

@@ -1,14 +1,16 @@
 """Bulk temperature, internal energy and reaction (docs/model.md section 8).
 
-    rho c_v dT_b/dt = rho c_v (dT_b/dt)_mech + rho Q_r dlam_a/dt
-    rho c_v (dT_b/dt)_mech = chi (sigma:D_p + W_ve + W_cr) - Gamma_s rho c_v T_b (tr D - tr D_p)
+    rho c_v dT_b/dt = rho c_v (dT_b/dt)_mech + rho Q_r dlam/dt
+    rho c_v (dT_b/dt)_mech = chi (sigma:D_p + W_ve + W_cr) - w_f
+                             - Gamma_s rho c_v T_b (tr D - tr D_p)
     rho de/dt = sigma : D + rho Q_r dlam/dt
     dlam_a/dt = Z (1 - lam) exp(-T_a / T_b)
     dlam/dt   = dlam_a/dt + S_v r_b(p) (1 - lam)     (burn term only once Tc is reached)
 
 S_v = 2 pi c^2 N_c is the crack-face area per volume [1/m] and r_b = r0 (p / 1 MPa)^n_b [m/s].
-Burn heat goes to e (and so to the pressure), never to T_b.  The rates are ufuncs (scalars or
-arrays).
+w_f is the heat the crack faces take (docs/model.md section 7.1).  All of the reaction heat,
+the burn's included, goes to T_b (v4: T_b is the temperature of the reacting mixture) and to e
+(and so to the pressure).  The rates are ufuncs (scalars or arrays).
 """
 
 from __future__ import annotations
@@ -41,8 +43,9 @@ def burn_rate(p: float, lam: float, c: float, N_c: float, r0: float, n_b: float)
 
 @vectorize(cache=True)
 def mechanical_heating(chi: float, plastic_power: float, W_ve: float, W_cr: float,
-                       Gamma_s: float, rho: float, c_v: float, T_b: float, tr_D: float,
-                       tr_Dp: float) -> float:
-    """(dT_b/dt)_mech [K/s]: inelastic heating and thermoelastic coupling."""
-    heat = chi * (plastic_power + W_ve + W_cr)
+                       face_heat: float, Gamma_s: float, rho: float, c_v: float, T_b: float,
+                       tr_D: float, tr_Dp: float) -> float:
+    """(dT_b/dt)_mech [K/s]: inelastic heating less the share ``face_heat`` [W/m^3] that the
+    crack faces take (docs/model.md section 7.1), and thermoelastic coupling."""
+    heat = chi * (plastic_power + W_ve + W_cr) - face_heat
     return heat / (rho * c_v) - Gamma_s * T_b * (tr_D - tr_Dp)

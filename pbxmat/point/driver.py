@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import cumulative_trapezoid
 
 from pbxmat.errors import InputError, SolverError
 from pbxmat.material.dominant_crack import TYPE_NAMES
@@ -99,6 +98,8 @@ def history_table(model: MaterialModel, t: np.ndarray, y: np.ndarray,
         "tau_eff [Pa]": info["tau_eff"],
         "slip_rate [m/s]": info["slip_rate"],
         "T_mech_rate [K/s]": info["T_mech_rate"],
+        "T_mech [K]": view(y, "T_mech"),
+        "plastic_strain_rate [1/s]": info["eps_p_dot"],
         "porosity_rate [1/s]": info["porosity_rate"],
         "stress_work [J/m^3]": view(y, "W_work"),
         "viscous_dissipation [J/m^3]": view(y, "W_ve"),
@@ -106,22 +107,42 @@ def history_table(model: MaterialModel, t: np.ndarray, y: np.ndarray,
         "crack_dissipation [J/m^3]": view(y, "W_cr"),
         "crack_work [J/m^3]": view(y, "W_cr_work"),
     })
-    # sliding of the dominant crack faces and the friction heat flux into one face (docs/model.md
-    # section 7.1):
-    # v_c = kappa_v max(d delta/dt, 0) from the slip history; flux = mu |sigma_n| v_c / 2 with the
-    # friction in force
-    v_c = model.params.hotspot.kappa_v * np.maximum(np.gradient(info["slip"], t), 0.0)
-    cols["face_shear [Pa]"] = info["friction"] * info["contact_stress"]
-    cols["sliding_speed [m/s]"] = np.where(info["contact_stress"] > 0.0, v_c, 0.0)
-    cols["face_flux [W/m^2]"] = 0.5 * cols["face_shear [Pa]"] * cols["sliding_speed [m/s]"]
-    # the friction heat per unit volume: the active fraction 1/kappa_v of the crack faces
-    # (area S_v = 2 pi c^2 N_c per volume, both faces) slides at kappa_v times the mean slip
-    # rate, so the heat is S_v times the one-face flux divided by kappa_v, whatever kappa_v
-    # (docs/model.md section 7.1: it must stay below the crack work, reported beside it)
-    S_v = 2.0 * np.pi * info["crack_radius"] ** 2 * model.constants.N_c
-    power = S_v * cols["face_flux [W/m^2]"] / max(model.params.hotspot.kappa_v, 1e-300)
-    cols["friction_heat [J/m^3]"] = cumulative_trapezoid(power, t, initial=0.0)
+    # crack-face friction (docs/model.md section 7.1): sliding speeds and fluxes of the state and
+    # its rates; the hot spot sees the face shear tau_f = mu |sigma_n| and the sliding speed
+    # 2 q / tau_f that delivers the capped flux q = q_el + q_p
+    shear = info["friction"] * info["contact_stress"]
+    flux = info["face_flux_el"] + info["face_flux_p"]
+    cols.update({
+        "face_shear [Pa]": shear,
+        "sliding_speed_el [m/s]": info["sliding_speed_el"],
+        "sliding_speed_p [m/s]": info["sliding_speed_p"],
+        "sliding_speed [m/s]": np.divide(2.0 * flux, shear, out=np.zeros_like(flux),
+                                         where=shear > 0.0),
+        "face_flux_el [W/m^2]": info["face_flux_el"],
+        "face_flux_p [W/m^2]": info["face_flux_p"],
+        "face_flux [W/m^2]": flux,
+        "friction_power [W/m^3]": info["friction_power"],
+        "friction_heat [J/m^3]": view(y, "W_fric"),
+        "face_heat [J/m^2]": view(y, "face_heat"),
+    })
     return pd.DataFrame(cols)
+
+
+def forcing_table(model: MaterialModel, t: np.ndarray, y: np.ndarray) -> pd.DataFrame:
+    """The hot spots' forcing of one point from its states y (n, size) at the times t (n,)
+    [s] (docs/model.md section 7): the quantities of the state alone (no strain rate), so the
+    table can follow the integrator's own steps."""
+    info = model.state_terms(y)
+    view = model.layout.view
+    return pd.DataFrame({
+        "time [s]": t,
+        "face_shear [Pa]": info["friction"] * info["contact_stress"],
+        "face_heat [J/m^2]": view(y, "face_heat"),
+        "T_mech [K]": view(y, "T_mech"),
+        "porosity [-]": view(y, "f_c"),
+        "porosity_rate [1/s]": info["porosity_rate"],
+        "matrix_strength [Pa]": info["Y_M"],
+    })
 
 
 #: history columns of quantities that never decrease: cracks never heal (docs/model.md
@@ -130,7 +151,7 @@ def history_table(model: MaterialModel, t: np.ndarray, y: np.ndarray,
 MONOTONE_COLUMNS = ("crack_radius [m]", "crack_ratio [-]", "damage [-]", "plastic_strain [-]",
                     "reaction_fraction [-]", "viscous_dissipation [J/m^3]",
                     "plastic_work [J/m^3]", "crack_dissipation [J/m^3]",
-                    "hotspot_reaction [-]")
+                    "friction_heat [J/m^3]", "face_heat [J/m^2]", "hotspot_reaction [-]")
 
 
 def monotone_history(history: pd.DataFrame) -> pd.DataFrame:
@@ -202,7 +223,7 @@ def _event_summary(hs: PointHotspots | None) -> dict:
     out: dict = {}
     for site in SITES:
         res, ev = hs.results[site], hs.events[site]
-        out[f"peak_T_{site}_K"] = None if res is None else float(res.T_hotspot.max())
+        out[f"peak_T_{site}_K"] = None if res is None else res.T_peak
         out[f"{site}_melt_onset_s"] = None if res is None else res.melt_onset_s
         out[f"{site}_runaway_s"] = None if res is None else res.runaway_s
         out[f"{site}_critical"] = None if ev is None else {
@@ -257,7 +278,8 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
     options = dict(method=method, rtol=rtol, dt=dt)
     model = MaterialModel(params, reactive=reactive)
     names = list(paths)
-    sol = integrate(model, list(paths.values()), t_out, names=names, **options)
+    sol = integrate(model, list(paths.values()), t_out, names=names,
+                    record_steps=hotspots, **options)
     results = {}
     for i, name in enumerate(names):
         own = MechanicsSolution(sol.t, sol.y[i:i + 1], sol.D[i:i + 1], sol.stats)
@@ -265,9 +287,12 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
         hs = inert = None
         stats = dict(sol.stats)
         if hotspots:
+            # driven on the mechanics' own steps (CVODE), else on the output grid
+            forcing = None if sol.t_steps is None else forcing_table(
+                model, *_distinct(sol.t_steps, sol.y_steps[i]))
             with captured() as hotspot_output:
                 try:
-                    hs = solve_point_hotspots(params, hist, walls.get(name))
+                    hs = solve_point_hotspots(params, hist, walls.get(name), forcing)
                 except SolverError as exc:  # name the point as well as its hot spot
                     raise SolverError(exc.why, time_s=exc.time_s,
                                       point=f"{name} ({exc.point} hot spot)",
@@ -296,6 +321,12 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
         summary.update(_event_summary(hs))
         results[name] = PointResult(name, hist, summary, own, hs, inert)
     return results
+
+
+def _distinct(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of strictly increasing times (a restart repeats its start time)."""
+    keep = np.append(True, np.diff(t) > 0.0)
+    return t[keep], y[keep]
 
 
 def run_point(params: Parameters, path: LoadingPath, *, name: str = "point",

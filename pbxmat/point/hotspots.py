@@ -3,17 +3,23 @@ sections 7, 10).
 
 The mechanics of a point (``pbxmat.point.integrators``) is integrated first; its history then drives
 
-- the shear-crack slab (7.1): the face friction stress mu |sigma_n| on the dominant plane (type
-  IV only, mu the friction in force), the sliding speed v_c = kappa_v max(d delta/dt, 0) and
-  the bulk heating rate (dT_b/dt)_mech;
+- the shear-crack slab (7.1): the face heat per area of the material point (the friction of the
+  sliding faces: elastic slip and plastic shear, each capped by the dissipation it draws on;
+  ``pbxmat.material.model.crack_face_friction``), the face friction stress mu |sigma_n| (the
+  melt-viscosity variant) and the bulk heating;
 - the void shell (7.2): f_c, df_c/dt, Y_M and the bulk heating;
-- the sleeve-wall slab (7.3), for boundary points: |tau_wall| and the side's sliding speed.
+- the sleeve-wall slab (7.3), for boundary points: |tau_wall|, the side's sliding speed and the
+  bulk heating.
 
-Each site's critical time is the runaway onset of docs/model.md section 10 (the first output time
-from which
-a source-free restart still runs away), or, with ``criteria.use_fixed_Tc``, the first time the
-hot spot reaches ``criteria.Tc_fixed``.  A site without any localised source stays at the bulk
-temperature exactly (uniform source, adiabatic boundaries), so it is not integrated.
+The face heat and the bulk heating enter as the integrals the mechanics integrated (``face_heat``,
+``T_mech``; ``pbxmat.hotspot.forcing.Integral``), so every output interval delivers exactly their
+increments, whatever the interval (docs/model.md section 7.1).
+
+Each site's critical time is the runaway onset of docs/model.md section 10 (the first output
+time from which a source-free restart still runs away), or, with ``criteria.use_fixed_Tc``, the
+first time the hot spot reaches ``criteria.Tc_fixed``.  A site without any localised source
+stays at the bulk temperature exactly (uniform source, adiabatic boundaries), so it is not
+integrated.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from pbxmat.hotspot import (
     solve_void_hotspot,
     solve_wall_hotspot,
 )
+from pbxmat.hotspot.forcing import Integral
 from pbxmat.parameters import Parameters
 
 SITES = ("crack", "void", "wall")
@@ -87,34 +94,40 @@ def _on_grid(t_src: np.ndarray, values: np.ndarray, t: np.ndarray) -> np.ndarray
 
 
 def solve_point_hotspots(params: Parameters, history: pd.DataFrame,
-                         wall: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-                         ) -> PointHotspots:
+                         wall: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                         forcing: pd.DataFrame | None = None) -> PointHotspots:
     """Integrate the hot spots of one point along its mechanical history.
 
     Parameters
     ----------
     params : the parameter set
-    history : the point's history table (``pbxmat.point.driver.history_table``)
+    history : the point's history table (``pbxmat.point.driver.history_table``); the hot
+        spots' outputs are at its times
     wall : optional (time [s], |tau_wall| [Pa], |v_z| [m/s]) of the sleeve-wall contact
+    forcing : optional table of the forcing on a finer grid (``pbxmat.point.driver.
+        forcing_table``: the mechanics' own steps); default: the history's columns
     """
     props = HotspotProperties.from_parameters(params)
-    t = history["time [s]"].to_numpy()
-    heating = history["T_mech_rate [K/s]"].to_numpy()
+    t_out = history["time [s]"].to_numpy()
+    source = history if forcing is None else forcing
+    t = source["time [s]"].to_numpy()
+    # the heats the mechanics integrated, delivered exactly over every interval of the grid
+    heating = Integral(source["T_mech [K]"].to_numpy())
+    face_heat = np.maximum.accumulate(source["face_heat [J/m^2]"].to_numpy())
     results: dict[str, HotspotResult | None] = {s: None for s in SITES}
-    shear = history["face_shear [Pa]"].to_numpy()
-    sliding = history["sliding_speed [m/s]"].to_numpy()
-    if np.any(shear * sliding > 0.0):
-        results["crack"] = solve_crack_hotspot(props, t, shear, sliding, heating)
-    rate = history["porosity_rate [1/s]"].to_numpy()
+    if face_heat[-1] > face_heat[0]:
+        results["crack"] = solve_crack_hotspot(props, t, source["face_shear [Pa]"].to_numpy(),
+                                               Integral(face_heat), heating, t_out=t_out)
+    rate = source["porosity_rate [1/s]"].to_numpy()
     if np.any(rate < 0.0):
         results["void"] = solve_void_hotspot(
-            props, t, history["porosity [-]"].to_numpy(), rate,
-            history["matrix_strength [Pa]"].to_numpy(), heating)
+            props, t, source["porosity [-]"].to_numpy(), rate,
+            source["matrix_strength [Pa]"].to_numpy(), heating, t_out=t_out)
     if wall is not None:
         shear = _on_grid(wall[0], np.abs(wall[1]), t)
         speed = _on_grid(wall[0], np.abs(wall[2]), t)
         if np.any(shear * speed > 0.0):
-            results["wall"] = solve_wall_hotspot(props, t, shear, speed, heating)
+            results["wall"] = solve_wall_hotspot(props, t, shear, speed, heating, t_out=t_out)
     events = {s: (_critical_event(props, params, s, r) if r is not None else None)
               for s, r in results.items()}
     return PointHotspots(results, events)

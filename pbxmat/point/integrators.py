@@ -56,12 +56,17 @@ class MechanicsSolution:
     t : (n_out,) [s]; y : (n_points, n_out, size); D : (n_points, n_out, 6) strain rate [1/s]
     stats : nfev (right-hand-side calls), njev (Jacobian evaluations, CVODE only), steps
     (explicit only), wall_time_s, method, rtol / dt
+    t_steps, y_steps : with ``integrate(record_steps=True)`` and CVODE, the times (n_steps,)
+    [s] and states (n_points, n_steps, size) at the end of every internal step, and at every
+    stop and output; else None
     """
 
     t: np.ndarray
     y: np.ndarray
     D: np.ndarray
     stats: dict = field(default_factory=dict)
+    t_steps: np.ndarray | None = None
+    y_steps: np.ndarray | None = None
 
 
 @njit(cache=True)
@@ -234,11 +239,16 @@ def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str
 MAX_STRAIN = 2.0
 
 
-def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str]) -> None:
+def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str],
+                      f_c_slack: float) -> None:
+    """States outside their physical range raise a SolverError; f_c may undershoot 0 by the
+    integration's own absolute tolerance ``f_c_slack`` (a dense matrix at f_c = 0 carries
+    round-off of the corrector's linear solves, about 1e-21)."""
     view = model.layout.view
+    f_c = view(Y, "f_c")
     for var, bad in (("T_b", view(Y, "T_b") <= 0.0), ("c", view(Y, "c") <= 0.0),
                      ("rho", view(Y, "rho") <= 0.0),
-                     ("f_c", (view(Y, "f_c") < 0.0) | (view(Y, "f_c") >= 1.0))):
+                     ("f_c", (f_c < -f_c_slack) | (f_c >= 1.0))):
         if np.any(bad):
             i = int(np.nonzero(bad)[0][0])
             raise SolverError(f"{var} = {view(Y, var)[i]:.6g} left its physical range (the "
@@ -255,9 +265,10 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
 
 
 def _cvode_step(solver: sun.cvode.CVODE, t: float, tstop: float, model: MaterialModel,
-                names: list[str]) -> sun.cvode.CVODEResult:
-    """One CVODE call to t (not past tstop); a failure raises SolverError with where and why."""
-    res = solver.step(t, tstop=tstop)
+                names: list[str], onestep: bool = False) -> sun.cvode.CVODEResult:
+    """One CVODE call to t (not past tstop), or one internal step towards t (``onestep``); a
+    failure raises SolverError with where and why."""
+    res = solver.step(t, method="onestep" if onestep else "normal", tstop=tstop)
     if not res.success:
         _check_finite(np.asarray(res.y), float(res.t), model, names)
         raise SolverError(f"CVODE: {res.message}", time_s=float(res.t), point=", ".join(names))
@@ -269,7 +280,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
               method: str = "cvode", rtol: float = DEFAULT_RTOL, dt: float = DEFAULT_DT_EXPLICIT,
               drift_time: float = DEFAULT_DRIFT_TIME, y0: np.ndarray | None = None,
               burning: np.ndarray | None = None, names: list[str] | None = None,
-              max_num_steps: int = 20_000) -> MechanicsSolution:
+              max_num_steps: int = 20_000, record_steps: bool = False) -> MechanicsSolution:
     """Integrate the points along their paths and return the states at ``t_out``.
 
     Parameters
@@ -285,6 +296,10 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     y0 : (n_points, size) initial states (default: the unloaded state)
     burning : (n_points,) bool, the burn term of docs/model.md section 8 is on
     names : point names for error messages
+    max_num_steps : CVODE's step limit per call
+    record_steps : CVODE: also keep the state at the end of every internal step (the grid on
+        which the states' quadratures resolve the fastest change of their rates; the hot spots
+        are driven on it, docs/model.md section 7.1)
     """
     if method not in METHODS:
         raise InputError(f"method '{method}' is unknown (allowed: {', '.join(METHODS)})")
@@ -305,6 +320,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     breaks = np.unique(np.concatenate([p.breakpoints() for p in paths] + [np.empty(0)]))
     start = _time.perf_counter()
     stats: dict = {"method": method}
+    f_c_slack = float(model.absolute_tolerance(scale=rtol / DEFAULT_RTOL)[model.layout["f_c"]][0])
     if method == "cvode":
         atol = np.concatenate([model.absolute_tolerance(scale=rtol / DEFAULT_RTOL,
                                                         strain_rate=p.strain_rate_scale())
@@ -315,25 +331,41 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
             options.update(linsolver="band", lband=size - 1, uband=size - 1)
         solver = sun.cvode.CVODE(rhs, **options)
         solver.init_step(t_out[0], y_start.ravel())
-        # outputs are interpolated by CVODE (no forced stop); it stops only where a linear
-        # path's rate jumps and at the end of the paths.  Each span between such stops is
-        # integrated from a fresh start (no multistep history across the jump), its last step
-        # with the rate of the span (``rhs.stop``); an output within 1e-15 of a stop is the
-        # stop's state
+        # CVODE steps on its own towards the next stop and the outputs are interpolated (no
+        # forced stop); it stops only where a linear path's rate jumps and at the end of the
+        # paths.  Each span between such stops is integrated from a fresh start (no multistep
+        # history across the jump), its last step with the rate of the span (``rhs.stop``); an
+        # output within 1e-15 of a stop is the stop's state
         stops = np.append(breaks[(breaks > t_out[0]) & (breaks < t_out[-1])], t_out[-1])
         span = 0
         rhs.stop = float(stops[0])
-        for k, t in enumerate(t_out[1:], start=1):
-            while t - 1e-15 * abs(t) > stops[span]:
-                res = _cvode_step(solver, rhs.stop, rhs.stop, model, names)
+        t_now, k = float(t_out[0]), 1
+        steps_t, steps_y = [t_now], [y_start.ravel().copy()]
+        while k < t_out.size:
+            t = float(t_out[k])
+            if t - 1e-15 * abs(t) <= t_now:  # reached: CVODE's interpolation in the last step
+                res = _cvode_step(solver, min(t, t_now), rhs.stop, model, names)
+                Y = np.asarray(res.y).reshape(n, size)
+                _check_finite(Y, t, model, names)
+                _check_admissible(Y, t, model, names, f_c_slack)
+                out[:, k] = Y
+                k += 1
+                continue
+            if t_now >= rhs.stop:  # a stop: the next span starts afresh
                 span += 1
-                solver.init_step(float(res.t), np.array(res.y, dtype=float))
+                solver.init_step(t_now, np.array(steps_y[-1]))
                 rhs.stop = float(stops[span])
-            res = _cvode_step(solver, t, rhs.stop, model, names)
-            Y = np.asarray(res.y).reshape(n, size)
-            _check_finite(Y, t, model, names)
-            _check_admissible(Y, t, model, names)
-            out[:, k] = Y
+                continue
+            res = _cvode_step(solver, rhs.stop, rhs.stop, model, names, onestep=True)
+            t_now = float(res.t)
+            if record_steps:
+                steps_t.append(t_now)
+                steps_y.append(np.array(res.y, dtype=float))
+            else:
+                steps_y[-1] = np.array(res.y, dtype=float)
+        if record_steps:
+            t_steps = np.array(steps_t)
+            y_steps = np.stack(steps_y).reshape(t_steps.size, n, size).transpose(1, 0, 2)
         stats.update(nfev=rhs.nfev, njev=rhs.njev, rtol=rtol)
     else:
         y = y_start.ravel().copy()
@@ -354,7 +386,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
                 t = t + h if stop - t > h else stop
                 steps += 1
             _check_finite(y, t, model, names)
-            _check_admissible(y.reshape(n, size), t, model, names)
+            _check_admissible(y.reshape(n, size), t, model, names, f_c_slack)
             if k < t_out.size and np.isclose(stop, t_out[k], rtol=0.0, atol=1e-12 * dt + 1e-18):
                 out[:, k] = y.reshape(n, size)
                 k += 1
@@ -365,4 +397,6 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     for k, t in enumerate(t_out):
         D_out[:, k], _, _ = rhs.evaluate(t, out[:, k].ravel())
     stats["wall_time_s"] = _time.perf_counter() - start
+    if method == "cvode" and record_steps:
+        return MechanicsSolution(t_out, out, D_out, stats, t_steps, y_steps)
     return MechanicsSolution(t_out, out, D_out, stats)
