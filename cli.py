@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
+import signal
 import sys
+import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import click
 
-from pbxmat.dropweight.column import MAX_DURATION, MAX_VELOCITY
-from pbxmat.errors import PbxmatError, SolverError
-from pbxmat.output import prepare_output
+from pbxmat.dropweight.limits import MAX_DURATION, MAX_VELOCITY
+from pbxmat.errors import InputError, PbxmatError, RunInterrupted, SolverError
+from pbxmat.output import claim_output
 from pbxmat.parameters import load_parameters
 
 #: exit status of every command (README, "Exit status")
@@ -43,24 +47,90 @@ VELOCITY = FiniteRange(0.0, MAX_VELOCITY, min_open=True)
 N_OUT = click.IntRange(2, 10_001)
 
 
+def _stop(signum: int, _frame: Any) -> None:
+    """SIGTERM and SIGHUP stop a run as Ctrl-C does (its finished evaluations are kept)."""
+    raise RunInterrupted(f"stopped by {signal.Signals(signum).name}")
+
+
 def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     """Report the errors a user meets in one line on stderr, without a traceback, with the exit
     status that names them: bad input (InputError) 2, a solver failure on valid input
-    (SolverError) 3, Ctrl-C 130 (the worker processes are stopped by the executor)."""
+    (SolverError) 3, Ctrl-C, SIGTERM, SIGHUP or a lost worker 130 (the worker processes are
+    stopped by the executor; the line says how to resume when evaluations were kept)."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        main_thread = threading.current_thread() is threading.main_thread()
+        handlers = {s: signal.signal(s, _stop) for s in (signal.SIGTERM, signal.SIGHUP)
+                    } if main_thread else {}
         try:
             return func(*args, **kwargs)
         except PbxmatError as exc:
             for line in str(exc).splitlines():
                 click.echo(f"error: {line}", err=True)
             sys.exit(EXIT_SOLVER if isinstance(exc, SolverError) else EXIT_INPUT)
-        except KeyboardInterrupt:
-            click.echo("error: interrupted", err=True)
+        except KeyboardInterrupt as exc:
+            click.echo(f"error: {exc if isinstance(exc, RunInterrupted) else 'interrupted'}",
+                       err=True)
             sys.exit(EXIT_INTERRUPTED)
+        finally:
+            for number, handler in handlers.items():
+                signal.signal(number, handler)
 
     return wrapper
+
+
+#: options that say how or where a run computes, not what: a resumed run may change them
+EXECUTION_OPTIONS = frozenset({"out_dir", "overwrite", "resume", "as_json", "workers",
+                               "scheduler"})
+
+
+def run_inputs(command: str, options: dict[str, Any]) -> dict[str, Any]:
+    """What a run computes, for its journal (pbxmat.journal): the command, every option but
+    the EXECUTION_OPTIONS, and the SHA-256 of each input file named."""
+    ctx = click.get_current_context()
+    files = {p.name for p in ctx.command.params if isinstance(p.type, click.Path)}
+    inputs: dict[str, Any] = {"command": command}
+    for name, value in sorted(options.items()):
+        if name in EXECUTION_OPTIONS:
+            continue
+        inputs[name] = value
+        if name in files and value is not None and Path(value).is_file():
+            inputs[f"{name} sha256"] = hashlib.sha256(Path(value).read_bytes()).hexdigest()
+    return inputs
+
+
+def output_directory(command: str, resumable: bool = False
+                     ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Claim the command's --out before it does anything (pbxmat.output.claim_output: checked,
+    proved writable, locked against a second run) and pass it as ``run``; ``resumable``
+    commands also take --resume and open the run's journal (``run.journal``, for the
+    executor), which keeps every finished evaluation until the results are written."""
+
+    def decorate(func: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            resume = kwargs.pop("resume", False)
+            if kwargs["out_dir"] is None:
+                if resume:
+                    raise InputError("--resume: continues a run written to --out; give --out")
+                return func(*args, run=None, **kwargs)
+            with claim_output(kwargs["out_dir"], overwrite=kwargs["overwrite"], resume=resume,
+                              command=f"pbxmat {command}") as run:
+                if resumable:
+                    run.open_journal(run_inputs(command, kwargs))
+                return func(*args, run=run, **kwargs)
+
+        return wrapper
+
+    return decorate
+
+
+def resume_option(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The --resume flag of the commands that journal their evaluations (pbxmat.journal)."""
+    return click.option("--resume", is_flag=True,
+                        help="continue an interrupted run onto the same --out from its journal "
+                             "of finished evaluations (same inputs and code)")(func)
 
 
 def overwrite_option(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -178,6 +248,7 @@ def params_cmd(params_file: str | None, overrides: tuple[str, ...]) -> None:
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="output directory (fitted.toml, fit.png, residuals.csv, summary.json)")
 @overwrite_option
+@resume_option
 @click.option("--bound", "bound_texts", multiple=True, metavar="NAME=LO:HI",
               help="search bounds in SI units, overriding the defaults (repeatable)")
 @click.option("--max-evals", default=40, show_default=True, type=click.IntRange(1, 10_000),
@@ -187,9 +258,11 @@ def params_cmd(params_file: str | None, overrides: tuple[str, ...]) -> None:
 @click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a table")
 @params_options
 @user_errors
+@output_directory("calibrate", resumable=True)
 def calibrate_cmd(data: str, meta_file: str | None, fit_names: str, out_dir: str,
                   overwrite: bool, bound_texts: tuple[str, ...], max_evals: int, n_out: int,
-                  as_json: bool, params_file: str | None, overrides: tuple[str, ...]) -> None:
+                  as_json: bool, params_file: str | None, overrides: tuple[str, ...],
+                  run: Any) -> None:
     """Fit calibration parameters to compression tests at several strain rates (docs/data.md).
 
     Exit status 0 if the fit converged, 1 if it did not (outputs are still written), 2 on bad
@@ -197,15 +270,16 @@ def calibrate_cmd(data: str, meta_file: str | None, fit_names: str, out_dir: str
     """
     from pbxmat.calibration.data import load_dataset
     from pbxmat.calibration.fit import calibrate, parse_bound
+    from pbxmat.calibration.objective import driver_forward
     from pbxmat.calibration.report import plot_fit
     from pbxmat.output import atomic_directory, dumps
 
-    prepare_output(out_dir, overwrite)
     dataset = load_dataset(data, meta_file)
     params = load_parameters(params_file, overrides)
     bounds = dict(parse_bound(text) for text in bound_texts)
     result = calibrate(dataset, params, fit_names.split(","), bounds=bounds, n_out=n_out,
-                       max_evaluations=max_evals, progress=sys.stderr)
+                       forward=run.journal.memoised(driver_forward), max_evaluations=max_evals,
+                       progress=sys.stderr)
     summary = dumps(result.summary())
     with atomic_directory(out_dir, overwrite=overwrite, command="pbxmat calibrate") as tmp:
         (tmp / "fitted.toml").write_text(result.params.to_toml(result.header()))
@@ -231,7 +305,6 @@ def calibrate_cmd(data: str, meta_file: str | None, fit_names: str, out_dir: str
 def critical_temperature_cmd(geometry: str, size_m: float | None, as_table: bool, as_json: bool,
                              params_file: str | None, overrides: tuple[str, ...]) -> None:
     """Critical hot-spot temperature: Frank-Kamenetskii steady and transient (docs/hotspots.md)."""
-    from pbxmat.errors import InputError
     from pbxmat.hotspot import HotspotProperties
     from pbxmat.hotspot.table import critical_temperature_table, critical_temperatures
     from pbxmat.output import dumps
@@ -274,21 +347,21 @@ def critical_temperature_cmd(geometry: str, size_m: float | None, as_table: bool
 @click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a table")
 @params_options
 @user_errors
+@output_directory("dropweight")
 def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, duration: float,
                    elastic: bool, no_points: bool, as_json: bool, params_file: str | None,
-                   overrides: tuple[str, ...]) -> None:
+                   overrides: tuple[str, ...], run: Any) -> None:
     """Drop-weight test: the reduced-order column and points A-G (docs/dropweight.md)."""
     from pbxmat.dropweight import ElasticTablet, run_dropweight, write_outputs
     from pbxmat.dropweight.run import summary_text
     from pbxmat.output import dumps
 
-    prepare_output(out_dir, overwrite)
     params = load_parameters(params_file, overrides)
-    run = run_dropweight(params, velocity, cells=cells, duration=duration,
-                         model=ElasticTablet(params) if elastic else None,
-                         with_points=not (no_points or elastic), progress=sys.stderr)
-    write_outputs(run, out_dir, overwrite=overwrite, command="pbxmat dropweight")
-    click.echo(dumps(run.summary) if as_json else summary_text(run.summary))
+    result = run_dropweight(params, velocity, cells=cells, duration=duration,
+                            model=ElasticTablet(params) if elastic else None,
+                            with_points=not (no_points or elastic), progress=sys.stderr)
+    write_outputs(result, out_dir, overwrite=overwrite, command="pbxmat dropweight")
+    click.echo(dumps(result.summary) if as_json else summary_text(result.summary))
 
 
 @main.command("point")
@@ -319,12 +392,12 @@ def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, d
 @click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a digest")
 @params_options
 @user_errors
+@output_directory("point")
 def point_cmd(test: str | None, rate: float | None, strain: float | None,
               confinement: float | None, path_file: str | None, out_dir: str, overwrite: bool,
               n_out: int, method: str, rtol: float, hotspots: bool, as_json: bool,
-              params_file: str | None, overrides: tuple[str, ...]) -> None:
+              params_file: str | None, overrides: tuple[str, ...], run: Any) -> None:
     """One material point along a ready-made test or a CSV loading path (issue 2)."""
-    from pbxmat.errors import InputError
     from pbxmat.output import atomic_directory, dumps
     from pbxmat.point.driver import TEST_AXIS, run_point
     from pbxmat.point.loading import LoadingPath, ready_made
@@ -338,7 +411,6 @@ def point_cmd(test: str | None, rate: float | None, strain: float | None,
     if (test == "triaxial") != (confinement is not None):
         raise InputError("--confinement: required with --test triaxial and only there; "
                          "allowed 0 <= P <= 5e9 [Pa]")
-    prepare_output(out_dir, overwrite)
     params = load_parameters(params_file, overrides)
     if path_file is None:
         path = ready_made(test, rate, strain, confinement or 0.0, params.K_bulk)
@@ -383,13 +455,15 @@ def point_cmd(test: str | None, rate: float | None, strain: float | None,
 @click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False),
               help="output directory (summary.json, evaluations.csv, evaluations.png)")
 @overwrite_option
+@resume_option
 @click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a block")
 @params_options
 @user_errors
+@output_directory("critical-velocity", resumable=True)
 def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, duration: float,
                           workers: int, scheduler: str | None, out_dir: str | None,
                           overwrite: bool, as_json: bool, params_file: str | None,
-                          overrides: tuple[str, ...]) -> None:
+                          overrides: tuple[str, ...], run: Any) -> None:
     """Critical impact velocity by bisection on the drop-weight verdict (docs/validation.md).
 
     Exit status 0 on a result, 2 on bad input or a bracket that does not hold (nothing written),
@@ -404,20 +478,18 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
     )
     from criteria.executor import check_scheduler, open_executor
     from pbxmat.dropweight.run import load_kernels
-    from pbxmat.errors import InputError
     from pbxmat.output import atomic_directory, dumps
 
     if low < high and not MIN_TOL <= tol < high - low:  # a bracket within tol: no search
         raise InputError(f"--tol = {tol:g} m/s is out of range: allowed {MIN_TOL:g} <= tol < "
                          f"high - low = {high - low:g} [m/s]")
-    if out_dir is not None:
-        prepare_output(out_dir, overwrite)
     scheduler = check_scheduler(scheduler)
     params = load_parameters(params_file, overrides)
     workers = usable_workers(workers, scheduler)
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration)
     load = functools.partial(load_kernels, params)  # before the pool forks
-    with open_executor(scheduler, workers, prepare=load) as executor:
+    with open_executor(scheduler, workers, prepare=load,
+                       journal=run and run.journal) as executor:
         result = critical_velocity(evaluator, low, high, tol, params.apparatus.M_hammer,
                                    workers=workers, executor=executor)
     summary = search_summary(result, evaluator)
@@ -441,12 +513,14 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="output directory (sweep.csv, traces.csv, summary.json, PNG figures)")
 @overwrite_option
+@resume_option
 @click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a table")
 @params_options
 @user_errors
+@output_directory("sweep", resumable=True)
 def sweep_cmd(velocities: str, cells: int, duration: float, scheduler: str | None,
               workers: int, out_dir: str, overwrite: bool, as_json: bool,
-              params_file: str | None, overrides: tuple[str, ...]) -> None:
+              params_file: str | None, overrides: tuple[str, ...], run: Any) -> None:
     """Drop-weight verdicts, times and peaks at several impact velocities (docs/validation.md).
 
     Exit status 0 when every velocity ran, 1 if a solver failed at some (the others are still
@@ -459,14 +533,13 @@ def sweep_cmd(velocities: str, cells: int, duration: float, scheduler: str | Non
     from pbxmat.output import atomic_directory, dumps
 
     speeds = parse_velocities(velocities)
-    prepare_output(out_dir, overwrite)
     scheduler = check_scheduler(scheduler)
     params = load_parameters(params_file, overrides)
     workers = usable_workers(workers, scheduler)
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
                                                     pressure_jump=True)
     load = functools.partial(load_kernels, params)  # before the pool forks
-    with open_executor(scheduler, workers, prepare=load) as executor:
+    with open_executor(scheduler, workers, prepare=load, journal=run.journal) as executor:
         result = sweep(speeds, evaluator.run, params, executor=executor)
     summary = {**result.as_summary(), "cells": cells, "duration_s": duration}
     with atomic_directory(out_dir, overwrite=overwrite, command="pbxmat sweep") as tmp:
@@ -498,6 +571,7 @@ def sweep_cmd(velocities: str, cells: int, duration: float, scheduler: str | Non
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="output directory (samples.csv, indices.csv, summary.json, PNG figures)")
 @overwrite_option
+@resume_option
 @click.option("--seed", type=int, default=1, show_default=True,
               help="seed of the sampling plan and of the bootstrap intervals")
 @click.option("--levels", type=int, default=None, help="Morris grid levels, even [default: 4]")
@@ -517,12 +591,13 @@ def sweep_cmd(velocities: str, cells: int, duration: float, scheduler: str | Non
 @click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a table")
 @params_options
 @user_errors
+@output_directory("sensitivity", resumable=True)
 def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method: str, n: int,
                     quantity: str, out_dir: str, overwrite: bool, seed: int, levels: int | None,
                     second_order: bool | None, low: float | None, high: float | None,
                     tol: float | None, cells: int, duration: float, scheduler: str | None,
                     workers: int, as_json: bool, params_file: str | None,
-                    overrides: tuple[str, ...]) -> None:
+                    overrides: tuple[str, ...], run: Any) -> None:
     """Global sensitivity: Morris screening or Sobol' indices with SALib (docs/sensitivity.md).
 
     Exit status 0 when every sample has a value, 1 when some have none or no indices could be
@@ -548,14 +623,12 @@ def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method
         study_text,
     )
     from pbxmat.dropweight.run import load_kernels
-    from pbxmat.errors import InputError
     from pbxmat.output import atomic_directory, dumps
 
     if method == "sobol" and levels is not None:
         raise InputError("--levels: only for --method morris")
     if method == "morris" and second_order is not None:
         raise InputError("--second-order/--no-second-order: only for --method sobol")
-    prepare_output(out_dir, overwrite)
     params = load_parameters(params_file, overrides)
     ranges = [parse_vary(t) for t in vary_texts]
     ranges += read_ranges(ranges_file) if ranges_file else []
@@ -569,7 +642,7 @@ def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method
     scheduler = check_scheduler(scheduler)
     workers = usable_workers(workers, scheduler)
     load = functools.partial(load_kernels, params)  # before the pool forks
-    with open_executor(scheduler, workers, prepare=load) as executor:
+    with open_executor(scheduler, workers, prepare=load, journal=run.journal) as executor:
         result = run_study(plan, measure, params, executor, stream=sys.stderr)
         used = executor.workers
     summary = dumps(study_summary(result, {"cells": cells, "duration_s": duration,
@@ -621,6 +694,7 @@ def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method
               help="output directory (shots.csv, estimate.json, updown.png, probability.png; "
                    "with replicates replicates.csv, precision.csv, precision.png)")
 @overwrite_option
+@resume_option
 @column_options
 @executor_options
 @click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1),
@@ -628,12 +702,13 @@ def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method
 @click.option("--json", "as_json", is_flag=True, help="print estimate.json instead of a block")
 @params_options
 @user_errors
+@output_directory("campaign", resumable=True)
 def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
                  low: str | None, high: str | None, heights: str | None,
                  velocities: str | None, scatter_file: str | None, seed: int, replicates: int,
                  shot_counts: str | None, out_dir: str, overwrite: bool, cells: int,
                  duration: float, scheduler: str | None, workers: int, as_json: bool,
-                 params_file: str | None, overrides: tuple[str, ...]) -> None:
+                 params_file: str | None, overrides: tuple[str, ...], run: Any) -> None:
     """Virtual go/no-go drop-weight campaign: H50, sigma and their intervals (docs/campaign.md).
 
     Exit status 0 on an estimate, 1 if a shot failed in a solver or the shots cannot identify
@@ -656,14 +731,13 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
         "start": start, "step": step, "low": low, "high": high, "heights": heights,
         "velocities": velocities})
     counts = parse_shot_counts(shot_counts, shots)
-    prepare_output(out_dir, overwrite)
     scheduler = check_scheduler(scheduler)
     params = load_parameters(params_file, overrides)
     scatter = load_scatter(scatter_file, params)
     workers = usable_workers(workers, scheduler)
     evaluate = ShotEvaluator(params, cells=cells, duration_s=duration, g=G)
     load = functools.partial(load_kernels, params)  # before the pool forks
-    with open_executor(scheduler, workers, prepare=load) as executor, \
+    with open_executor(scheduler, workers, prepare=load, journal=run.journal) as executor, \
             tqdm(total=replicates * shots, desc="campaign", unit="shot", file=sys.stderr) as bar:
         campaign = run_campaign(plan, evaluate, scatter, shots=shots, seed=seed,
                                 replicates=replicates, executor=executor, g=G,

@@ -12,27 +12,44 @@ Kinds (``open_executor(scheduler, workers)``):
 - ``scheduler=None, workers=1``: in this process, one after the other;
 - ``scheduler=None, workers=k > 1``: a local process pool of k workers (``fork`` where the
   platform has it, so the workers start with the compiled kernels the parent loaded through
-  ``prepare``); the workers ignore SIGINT and are terminated at once when the parent is
-  interrupted;
+  ``prepare``); the workers ignore SIGINT, end with the parent (Linux) and are killed at once
+  when the parent is interrupted; a worker that dies (killed, out of memory) stops the run
+  with :class:`~pbxmat.errors.RunInterrupted`, never a hang;
 - ``scheduler="local-dask"``: a Dask ``LocalCluster`` of k single-threaded worker processes;
 - ``scheduler="tcp://HOST:PORT"``: the Dask scheduler at that address (its workers must be able
-  to import pbxmat).
+  to import pbxmat); an address where nothing listens is refused at once, one where nothing
+  answers after DASK_CONNECT_TIMEOUT_S.  Dask runs again the tasks of a worker it lost; a task
+  that lost its worker several times, or a lost scheduler, stops the run with
+  :class:`~pbxmat.errors.RunInterrupted`.
 
 ``workers`` is capped at the cores this process may use (:func:`usable_cores`) for the local
 kinds; :func:`check_workers` says so in one line.
+
+With a :class:`pbxmat.journal.Journal` (``open_executor(journal=...)``) every evaluation is
+memoised: one already in the journal is read back instead of computed, every new one is
+recorded as it arrives, so that an interrupted run resumes where it stopped whatever algorithm
+places its evaluations.
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
 import signal
+import socket
+import sys
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from pbxmat.errors import InputError, SolverError
+from pbxmat.errors import InputError, RunInterrupted, SolverError
+
+if TYPE_CHECKING:
+    from pbxmat.journal import Journal
 
 LOCAL_DASK = "local-dask"
 #: seconds a connection to a Dask scheduler may take before the address counts as unreachable
@@ -111,9 +128,19 @@ class _Caught:
             return Outcome(None, str(exc))
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it terminates the workers)."""
+#: prctl option that sends a signal to a process when its parent ends (linux/prctl.h)
+_PR_SET_PDEATHSIG = 1
+
+
+def _start_worker(parent: int) -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (it kills the workers), and on
+    Linux a worker ends with its parent, however the parent ends (``kill -9`` included), instead
+    of computing for nobody."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
+        if os.getppid() != parent:  # the parent ended before the request
+            os._exit(1)
 
 
 class Executor:
@@ -124,25 +151,36 @@ class Executor:
     """
 
     def __init__(self, kind: str, workers: int, pool: Any = None, client: Any = None,
-                 cluster: Any = None) -> None:
+                 cluster: Any = None, journal: Journal | None = None) -> None:
         self.kind = kind
         self.workers = workers
+        self.journal = journal
         self._pool = pool
         self._client = client
         self._cluster = cluster
 
     def imap(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
         """``fn(item)`` for each item, yielded in the order of the items as soon as each is
-        known.  An exception of ``fn`` is raised here, at its item."""
-        items = list(items)
+        known (read back from the journal when it is there).  An exception of ``fn`` is raised
+        here, at its item."""
+        if self.journal is None:
+            return self._compute(fn, list(items))
+        return self.journal.imap(fn, items, self._compute)
+
+    def _compute(self, fn: Callable[[Any], Any], items: list[Any]) -> Iterator[Any]:
         if self.kind == "serial":
             yield from map(fn, items)
         elif self.kind == "pool":
-            yield from self._pool.imap(fn, items)
-        else:
-            futures = self._client.map(fn, items, pure=False)
+            futures = [self._pool.submit(fn, item) for item in items]
             for future in futures:
-                yield future.result()
+                try:
+                    value = future.result()
+                except BrokenProcessPool:
+                    raise RunInterrupted("a worker process died (killed, or out of "
+                                         "memory)") from None
+                yield value
+        else:
+            yield from _dask_results(self._client.map(fn, items, pure=False))
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
         """``[fn(item) for item in items]``, evaluated by the workers."""
@@ -156,11 +194,10 @@ class Executor:
     def close(self, interrupted: bool = False) -> None:
         """Release the workers; ``interrupted`` stops them at once (Ctrl-C)."""
         if self._pool is not None:
-            if interrupted:
-                self._pool.terminate()
-            else:
-                self._pool.close()
-            self._pool.join()
+            if interrupted:  # at once: the running evaluations are lost either way
+                for process in list(self._pool._processes.values()):  # kill_workers() in 3.14
+                    process.kill()
+            self._pool.shutdown(wait=True, cancel_futures=interrupted)
             self._pool = None
         if self._client is not None:
             self._client.close()
@@ -168,6 +205,34 @@ class Executor:
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
+
+
+def _dask_results(futures: list[Any]) -> Iterator[Any]:
+    """The results of Dask futures in order; a task Dask gave up on after losing its worker
+    again and again (KilledWorker), or a lost connection to the scheduler, stops the run."""
+    from distributed import KilledWorker
+
+    for future in futures:
+        try:
+            value = future.result()
+        except KilledWorker:
+            raise RunInterrupted("Dask lost the workers of an evaluation several times "
+                                 "(KilledWorker)") from None
+        except (OSError, TimeoutError) as exc:  # CommClosedError is an OSError
+            raise RunInterrupted(f"the connection to the Dask scheduler was lost "
+                                 f"({type(exc).__name__})") from None
+        yield value
+
+
+def _probe(scheduler: str) -> None:
+    """Refuse at once an address where nothing listens (Dask would retry until its timeout)."""
+    host, _, port = scheduler.removeprefix("tcp://").rpartition(":")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)),
+                                 timeout=DASK_CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers there "
+                         f"({exc.strerror or type(exc).__name__})") from None
 
 
 def _dask_executor(scheduler: str, workers: int) -> Executor:
@@ -179,6 +244,7 @@ def _dask_executor(scheduler: str, workers: int) -> Executor:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0")
         return Executor("dask", workers, client=Client(cluster), cluster=cluster)
+    _probe(scheduler)
     try:
         client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError) as exc:
@@ -190,7 +256,8 @@ def _dask_executor(scheduler: str, workers: int) -> Executor:
 
 @contextmanager
 def open_executor(scheduler: str | None = None, workers: int = 1,
-                  prepare: Callable[[], Any] | None = None) -> Iterator[Executor]:
+                  prepare: Callable[[], Any] | None = None,
+                  journal: Journal | None = None) -> Iterator[Executor]:
     """An :class:`Executor` for the ``with`` block (see the module docstring).
 
     Parameters
@@ -202,6 +269,8 @@ def open_executor(scheduler: str | None = None, workers: int = 1,
         Called in this process just before a local pool forks its workers, which inherit what
         it loaded (``pbxmat.dropweight.run.load_kernels``: the compiled kernels, so that a cold
         cache is compiled once and not once per worker); not called for the other kinds.
+    journal : pbxmat.journal.Journal, optional
+        Memoise every evaluation in it (the module docstring).
 
     Raises
     ------
@@ -216,10 +285,11 @@ def open_executor(scheduler: str | None = None, workers: int = 1,
         if prepare is not None and "fork" in methods:
             prepare()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        executor = Executor("pool", workers,
-                            pool=context.Pool(workers, initializer=_ignore_sigint))
+        executor = Executor("pool", workers, pool=ProcessPoolExecutor(
+            workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(),)))
     else:
         executor = Executor("serial", 1)
+    executor.journal = journal
     try:
         yield executor
     except BaseException:

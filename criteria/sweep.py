@@ -8,7 +8,9 @@ hot-spot temperature histories of the trace points (C on the axis, F at the slee
 figures.  Only those traces are kept, so a long sweep does not hold every run in memory.  A
 velocity whose run fails in a solver (:class:`~pbxmat.errors.SolverError`) is recorded with the
 solver's message in ``failures`` and the sweep goes on to the next velocity: a long sweep does not
-lose its other velocities to one failure, and the failure is reported, never hidden.
+lose its other velocities to one failure, and the failure is reported, never hidden.  Each
+velocity's run is reduced to what the sweep keeps where it ran (:class:`SweepPoint`), so a worker
+sends back, and a journal keeps, the verdict and the traces rather than the whole run.
 """
 
 from __future__ import annotations
@@ -113,6 +115,25 @@ class SweepResult:
                 "failures": [{"velocity_m_s": v, "error": why} for v, why in self.failures]}
 
 
+@dataclass(frozen=True)
+class SweepPoint:
+    """``point(v)``: the run ``run_at(v)`` reduced to the tablet's :class:`Evaluation` (with its
+    point records) and the histories of ``trace_points`` ("time [s]", "pressure [Pa]",
+    "T_crack [K]", velocity_m_s, point); picklable when ``run_at`` is."""
+
+    run_at: Callable[[float], Any]
+    params: Parameters
+    trace_points: tuple[str, ...]
+
+    def __call__(self, v: float) -> tuple[Evaluation, pd.DataFrame | None]:
+        run = self.run_at(v)
+        traces = [run.points[name].history[[TIME, PRESSURE, T_CRACK]].assign(velocity_m_s=v,
+                                                                              point=name)
+                  for name in self.trace_points]
+        return (evaluation_of_run(v, run, self.params),
+                pd.concat(traces, ignore_index=True) if traces else None)
+
+
 def sweep(velocities: Sequence[float], run_at: Callable[[float], Any], params: Parameters, *,
           trace_points: Iterable[str] = TRACE_POINTS, progress: bool = True,
           stream: TextIO | None = None, executor: Executor | None = None) -> SweepResult:
@@ -154,7 +175,7 @@ def sweep(velocities: Sequence[float], run_at: Callable[[float], Any], params: P
     for v in velocities:
         if not (math.isfinite(v) and 0.0 < v <= MAX_VELOCITY):
             raise InputError(f"velocity = {v!r} m/s: allowed 0 < v <= {MAX_VELOCITY:g}")
-    trace_points = tuple(trace_points)
+    point = SweepPoint(run_at, params, tuple(trace_points))
     bar = ProgressBar("sweep", len(velocities), (stream or sys.stderr) if progress else None)
     rows: list[dict[str, Any]] = []
     traces: list[pd.DataFrame] = []
@@ -163,13 +184,17 @@ def sweep(velocities: Sequence[float], run_at: Callable[[float], Any], params: P
     try:
         bar.show(f"running v = {velocities[0]:.4g} m/s")
         with (open_executor(None, 1) if executor is None else nullcontext(executor)) as runner:
-            for v, outcome in zip(velocities, runner.outcomes(run_at, velocities), strict=True):
+            for v, outcome in zip(velocities, runner.outcomes(point, velocities), strict=True):
                 if not outcome.ok:
                     failures.append((v, outcome.error))
                     bar.advance(f"v = {v:.4g} m/s solver failed")
                     continue
-                _record(v, outcome.value, params, trace_points, rows, traces, evaluations)
-                bar.advance(f"v = {v:.4g} m/s {evaluations[-1].describe()}")
+                ev, trace = outcome.value
+                evaluations.append(ev)
+                rows.extend({"velocity_m_s": v, **rec} for rec in ev.payload["points"])
+                if trace is not None:
+                    traces.append(trace)
+                bar.advance(f"v = {v:.4g} m/s {ev.describe()}")
     finally:
         bar.close()
     columns = ["velocity_m_s", "point", TIME, PRESSURE, T_CRACK]
@@ -177,18 +202,6 @@ def sweep(velocities: Sequence[float], run_at: Callable[[float], Any], params: P
     trace_table = (pd.concat(traces, ignore_index=True)[columns] if traces
                    else pd.DataFrame(columns=columns))
     return SweepResult(table, trace_table, tuple(evaluations), tuple(failures))
-
-
-def _record(v: float, run: Any, params: Parameters, trace_points: tuple[str, ...],
-            rows: list[dict[str, Any]], traces: list[pd.DataFrame],
-            evaluations: list[Evaluation]) -> None:
-    """Append one run's verdict, point rows and trace histories."""
-    ev = evaluation_of_run(v, run, params)
-    evaluations.append(ev)
-    rows.extend({"velocity_m_s": v, **rec} for rec in ev.payload["points"])
-    for name in trace_points:
-        hist = run.points[name].history
-        traces.append(hist[[TIME, PRESSURE, T_CRACK]].assign(velocity_m_s=v, point=name))
 
 
 def _trace_figure(result: SweepResult, column: str, scale: float, label: str,

@@ -25,6 +25,16 @@ def require_positive(name: str, value: float, unit: str, what: str = "") -> None
         raise InputError(f"{label} = {value!r} {unit}: allowed 0 < {name} < inf")
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """The run stopped before its end: Ctrl-C, SIGTERM or SIGHUP, or a lost worker process.
+
+    A KeyboardInterrupt, so that everything that stops at once on Ctrl-C (the worker pools, the
+    output directory) stops the same way.  Its message is the one line for the user: what
+    stopped the run and, when finished evaluations were kept (:mod:`pbxmat.journal`), how to
+    resume it.  The command line exits with status 130.
+    """
+
+
 class SolverError(PbxmatError, RuntimeError):
     """An integrator failed. The message says where (time, point, variable) and why.
 

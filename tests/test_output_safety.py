@@ -1,5 +1,6 @@
-"""Output safety (issue 17 items 1-2): no command deletes or replaces what it did not write, and
-the output location is checked before any computation.
+"""Output safety: no command deletes or replaces what it did not write, the output location is
+checked and proved writable before any computation, and two runs never write one directory at
+once.
 
 The command-line cases run through click's CliRunner with ``cli.load_parameters`` replaced by a
 tripwire: every command checks its ``--out`` before it loads the parameters, so a refused target
@@ -10,6 +11,9 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -211,7 +215,7 @@ def test_a_failed_final_rename_leaves_no_temporary_and_restores_the_earlier_run(
     real_replace = os.replace
 
     def replace(src, dst):
-        if Path(src).name.endswith(".tmp"):
+        if Path(src).parent.name.endswith(output.PARTIAL_SUFFIX):  # the results' rename
             raise OSError(28, "No space left on device")
         return real_replace(src, dst)
 
@@ -219,7 +223,7 @@ def test_a_failed_final_rename_leaves_no_temporary_and_restores_the_earlier_run(
     with pytest.raises(InputError, match="cannot write the results"), \
             atomic_directory(out, overwrite=True, command="second") as tmp:
         (tmp / "result.txt").write_text("second")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no .run.XXXX.tmp, no .old
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary, no .old
     assert (out / "result.txt").read_text() == "first"
     assert read_marker(out)["command"] == "first"
 
@@ -235,3 +239,121 @@ def test_prepare_output_creates_nothing(tmp_path):
     target = tmp_path / "a" / "b" / "run"
     assert prepare_output(target) == target
     assert list(tmp_path.iterdir()) == []
+
+
+# -- every output location is proved writable before any work (issue 24 item 2) ---------------
+
+#: locations that refuse root as well as any user: a missing parent that cannot be created
+#: (/proc), a read-only pseudo-filesystem, a directory root may not write in, a path under a
+#: regular file, a name longer than NAME_MAX
+UNWRITABLE = {
+    "missing parent in /proc": ("/proc/pbxmat-nope/o",
+                                "cannot write there ('/proc/pbxmat-nope': "),
+    "read-only /proc/self": ("/proc/self/o", "'/proc/self' is not writable"),
+    "read-only /sys": ("/sys/pbxmat-nope", "cannot write there ('/sys/.pbxmat-nope.pbxmat-lock"),
+    "under a regular file": ("afile/o", "afile' is not a directory"),
+    "name too long": ("x" * 300, "File name too long"),
+}
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("where", UNWRITABLE)
+def test_unwritable_locations_fail_at_once_for_every_user(tmp_path, monkeypatch, tripwire,
+                                                          command, where):
+    target, why = UNWRITABLE[where]
+    if target.startswith("/") and not Path("/", target.split("/")[1]).exists():
+        pytest.skip("needs /proc and /sys")
+    monkeypatch.chdir(tmp_path)
+    Path("afile").touch()
+    start = time.monotonic()
+    line = one_error_line(run([*COMMANDS[command], "--out", target]))
+    assert time.monotonic() - start < 2.0
+    assert why in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+@pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs /proc")
+def test_the_reproduction_fails_in_under_2_s_instead_of_after_the_search(tmp_path):
+    """`pbxmat critical-velocity --cells 20 --out /proc/pbxmat-nope/o` ran the whole 33 s
+    search before it said it could not write; now it fails before the search, the start of the
+    interpreter and the imports included."""
+    start = time.monotonic()
+    done = subprocess.run([sys.executable, "-m", "cli", "critical-velocity", "--cells", "20",
+                           "--out", "/proc/pbxmat-nope/o"], capture_output=True, text=True,
+                          cwd=Path(__file__).resolve().parents[1], timeout=60)
+    elapsed = time.monotonic() - start
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr == ("error: --out '/proc/pbxmat-nope/o': cannot write there "
+                           "('/proc/pbxmat-nope': No such file or directory)\n")
+    assert elapsed < 2.0, elapsed
+
+
+def test_parents_made_for_a_run_that_fails_are_removed_again(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    bad = run([*CHEAP_POINT, "-p", "crack.mu_s=9", "--out", "runs/a/b"])
+    assert bad.exit_code == 2 and "crack.mu_s = 9.0 is out of range" in bad.stderr
+    assert list(tmp_path.iterdir()) == []
+    good = run([*CHEAP_POINT, "--out", "runs/a/b"])
+    assert good.exit_code == 0, good.output
+    assert [p.name for p in (tmp_path / "runs" / "a").iterdir()] == ["b"]  # nothing else
+
+
+# -- two runs onto one --out at once (issue 24 item 4) -------------------------------------------
+
+HOLDER = """
+import sys, time
+from pbxmat.output import claim_output
+with claim_output(sys.argv[1], command="pbxmat holder"):
+    print("claimed", flush=True)
+    time.sleep(120)
+"""
+
+
+def hold(target: Path) -> subprocess.Popen:
+    proc = subprocess.Popen([sys.executable, "-c", HOLDER, str(target)], stdout=subprocess.PIPE,
+                            text=True, cwd=Path(__file__).resolve().parents[1])
+    assert proc.stdout.readline() == "claimed\n"
+    return proc
+
+
+def test_a_second_run_is_refused_naming_the_first_and_a_dead_ones_lock_is_taken_over(tmp_path):
+    out = tmp_path / "run"
+    holder = hold(out)
+    try:
+        with pytest.raises(InputError) as refused:
+            with output.claim_output(out, command="pbxmat second"):
+                pass
+        assert str(refused.value).startswith(
+            f"--out '{out}': another pbxmat run is writing there ('pbxmat holder', process "
+            f"{holder.pid}, since ")
+        assert str(refused.value).endswith("wait for it to end or name another directory")
+    finally:
+        holder.kill()  # kill -9: the lock file and the temporary directory stay behind
+        holder.wait()
+    lock = output.sibling(out, output.LOCK_SUFFIX)
+    assert json.loads(lock.read_text())["pid"] == holder.pid  # stale: its process is dead
+    with atomic_directory(out, command="pbxmat second") as tmp:
+        (tmp / "result.txt").write_text("second")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    assert read_marker(out)["command"] == "pbxmat second"
+
+
+def test_a_second_command_onto_a_running_ones_out_never_mixes_their_files(tmp_path):
+    out = tmp_path / "sweep"
+    first = subprocess.Popen([sys.executable, "-m", "cli", "sweep", "--velocities", "4,5",
+                              "--cells", "8", "--duration", "20e-6", "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             cwd=Path(__file__).resolve().parents[1])
+    lock = output.sibling(out, output.LOCK_SUFFIX)
+    deadline = time.monotonic() + 60
+    while not (lock.exists() and lock.read_text()):
+        assert first.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    second = run([*CHEAP_POINT, "--out", str(out), "--overwrite"])
+    line = one_error_line(second)
+    assert f"another pbxmat run is writing there ('pbxmat sweep', process {first.pid}" in line
+    assert first.wait(timeout=300) == 0, first.communicate()
+    marker = read_marker(out)
+    assert marker["command"] == "pbxmat sweep"
+    assert sorted(marker["files"]) == sorted(p.name for p in out.iterdir() if p.name != MARKER)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep"]

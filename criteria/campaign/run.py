@@ -7,10 +7,12 @@ impact velocity v = sqrt(2 g h) of its drop height h, on the parameter set of it
 
 Samples: replicate r, shot j uses row r * shots + j of ``Scatter.sample(replicates * shots,
 seed)``, so a seed fixes every sample, and the first n shots of a campaign are the campaign of n
-shots.  Sequential designs (bruceton, neyer, langlie) run their shots one after the other inside
-one worker, their replicates in parallel through a :class:`criteria.executor.Executor`; the grid
-sends every shot of every replicate to the executor at once.  Results come back in input order,
-so the campaign is the same whichever executor ran it.
+shots.  Every shot is one task of a :class:`criteria.executor.Executor` (so a journal keeps each
+one as it finishes, :mod:`pbxmat.journal`): the grid sends every shot of every replicate at
+once; a sequential design (bruceton, neyer, langlie) places each replicate's next shot from its
+own shots so far, so its replicates advance in rounds, shot j of every replicate still running
+in one round.  Results come back in input order, so the campaign is the same whichever executor
+ran it.
 
 A shot whose evaluation fails in a solver is recorded with the solver's message; in a sequential
 design it ends its replicate (the next height depends on it), in a grid it is left out of the
@@ -20,7 +22,7 @@ fit.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,7 +34,6 @@ from criteria.campaign.scatter import Scatter
 from criteria.critical_velocity import Evaluation
 from criteria.energy import STANDARD_GRAVITY
 from criteria.executor import Executor
-from pbxmat.errors import SolverError
 from pbxmat.parameters import Parameters
 
 
@@ -140,43 +141,6 @@ def _shot(replicate: int, j: int, given: ShotInput, ev: Evaluation | None, error
                 mechanism=None if ev is None else ev.mechanism, error=error)
 
 
-def run_sequence(design: Any, evaluate: Callable[[ShotInput], Evaluation], replicate: int,
-                 samples: Sequence[tuple[tuple[str, float], ...]], g: float = STANDARD_GRAVITY,
-                 on_shot: Callable[[Shot], None] | None = None) -> list[Shot]:
-    """The shots of one sequential replicate: ``design.next_level`` of the shots so far, the
-    next sample, one evaluation; stops after ``len(samples)`` shots or at a solver failure."""
-    levels: list[float] = []
-    goes: list[bool] = []
-    shots: list[Shot] = []
-    for j, values in enumerate(samples):
-        given = ShotInput(design.next_level(levels, goes), values)
-        try:
-            shot = _shot(replicate, j, given, evaluate(given), None, g)
-        except SolverError as exc:
-            shot = _shot(replicate, j, given, None, str(exc), g)
-        shots.append(shot)
-        if on_shot is not None:
-            on_shot(shot)
-        if shot.go is None:
-            break
-        levels.append(given.level)
-        goes.append(shot.go)
-    return shots
-
-
-@dataclass(frozen=True)
-class SequentialReplicate:
-    """Picklable ``run(item)`` of one replicate for the executor: item = (replicate, samples)."""
-
-    design: Any
-    evaluate: Callable[[ShotInput], Evaluation]
-    g: float = STANDARD_GRAVITY
-
-    def __call__(self, item: tuple[int, Sequence[tuple[tuple[str, float], ...]]]) -> list[Shot]:
-        replicate, samples = item
-        return run_sequence(self.design, self.evaluate, replicate, samples, self.g)
-
-
 @dataclass(frozen=True)
 class CampaignShots:
     """Every shot of a campaign's replicates, in replicate then shot order."""
@@ -232,27 +196,31 @@ def run_campaign(design: Any, evaluate: Callable[[ShotInput], Evaluation], scatt
     CampaignShots
     """
     samples = sample_rows(scatter, replicates, shots, seed)
-    out: list[Shot] = []
     if isinstance(design, Grid):
         schedule = design.schedule()
         items = [ShotInput(schedule[j], samples[r][j]) for r in range(replicates)
                  for j in range(shots)]
+        out = []
         for k, outcome in enumerate(executor.outcomes(evaluate, items)):
             r, j = divmod(k, shots)
             out.append(_shot(r, j, items[k], outcome.value, outcome.error, g))
             if progress is not None:
                 progress(1)
-    elif replicates == 1 or executor.kind == "serial":
-        for r in range(replicates):  # shot by shot in this process: progress at every shot
-            out += run_sequence(design, evaluate, r, samples[r], g,
-                                on_shot=None if progress is None else lambda _s: progress(1))
-    else:
-        work = SequentialReplicate(design, evaluate, g)
-        for got in executor.imap(work, list(enumerate(samples))):
-            out += got
+        return CampaignShots(tuple(out), replicates, shots)
+    series: list[list[Shot]] = [[] for _ in range(replicates)]
+    running = list(range(replicates))
+    for j in range(shots):  # round j: shot j of every replicate still running
+        items = [ShotInput(design.next_level([s.level for s in series[r]],
+                                             [bool(s.go) for s in series[r]]), samples[r][j])
+                 for r in running]
+        for r, given, outcome in zip(running, items, executor.outcomes(evaluate, items),
+                                     strict=True):
+            series[r].append(_shot(r, j, given, outcome.value, outcome.error, g))
             if progress is not None:
-                progress(len(got))
-    return CampaignShots(tuple(out), replicates, shots)
+                progress(1)
+        # a failed shot ends its replicate: the next level would depend on it
+        running = [r for r in running if series[r][-1].go is not None]
+    return CampaignShots(tuple(s for shots_of in series for s in shots_of), replicates, shots)
 
 
 def replicate_series(campaign: CampaignShots, replicate: int,

@@ -1,23 +1,35 @@
 """Reduced-order 1D-axisymmetric drop-weight model (docs/model.md section 9) and its energy ledger
 (section 10): a rigid hammer, elastic steel pillars, a tablet column of material cells inside an
 elastic guide sleeve, and the monitored points A-G whose histories feed the single-element driver.
-See docs/dropweight.md."""
+See docs/dropweight.md.
 
-from pbxmat.dropweight.apparatus import Apparatus
-from pbxmat.dropweight.column import ColumnResult, simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
-from pbxmat.dropweight.points import POINTS, PointHistory, extract_point_histories
-from pbxmat.dropweight.run import DropWeightRun, run_dropweight, write_outputs
+The names below are imported on first use, so that a light submodule (``limits``) does not
+load the whole model.
+"""
 
-__all__ = [
-    "POINTS",
-    "Apparatus",
-    "ColumnResult",
-    "DropWeightRun",
-    "ElasticTablet",
-    "PointHistory",
-    "extract_point_histories",
-    "run_dropweight",
-    "simulate_column",
-    "write_outputs",
-]
+from importlib import import_module
+from typing import Any
+
+#: public name -> the submodule that defines it
+_SOURCES = {
+    "Apparatus": "apparatus",
+    "ColumnResult": "column",
+    "simulate_column": "column",
+    "ElasticTablet": "elastic",
+    "POINTS": "points",
+    "PointHistory": "points",
+    "extract_point_histories": "points",
+    "DropWeightRun": "run",
+    "run_dropweight": "run",
+    "write_outputs": "run",
+}
+
+__all__ = sorted(_SOURCES)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _SOURCES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f"{__name__}.{_SOURCES[name]}"), name)
+    globals()[name] = value
+    return value

@@ -49,6 +49,7 @@ from pbxmat.dropweight.chain import (
 from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.friction import face_friction_power, wall_shear_bound
 from pbxmat.dropweight.ledger import ledger_from_samples
+from pbxmat.dropweight.limits import MAX_DURATION, MAX_VELOCITY
 from pbxmat.dropweight.tablet import (
     CONTROL_FAILED,
     ELASTIC,
@@ -84,10 +85,6 @@ CELL_FIELDS = ("eps_zz", "eps_rr", "sigma_zz", "sigma_rr", "pressure", "von_mise
 NODE_FIELDS = ("v", "w", "tau_wall")
 #: default sampling interval of the column's histories [s]
 COLUMN_SAMPLE_INTERVAL = 0.05e-6
-#: the largest impact velocity the column accepts [m/s] (drop-weight tests stay far below)
-MAX_VELOCITY = 50.0
-#: the longest simulated time the column accepts [s] (a drop-weight pulse lasts about 0.3 ms)
-MAX_DURATION = 5e-3
 #: default steps per material update of the multirate tablet update (docs/dropweight.md)
 MATERIAL_EVERY = 4
 #: error codes of a wall-friction update that did not converge and of a full sample buffer
