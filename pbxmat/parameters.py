@@ -413,6 +413,10 @@ def _validate(entries: Mapping[str, Mapping[str, Mapping[str, Any]]], origin: st
         if section not in entries:
             errors.append(f"{origin}: missing section [{section}]")
             continue
+        if not isinstance(entries[section], Mapping):
+            errors.append(f"{origin}: [{section}] must be a table of entries "
+                          "{ value, unit, source }")
+            continue
         out[section] = {}
         for key, field in fields.items():
             dotted = f"{section}.{key}"
@@ -507,6 +511,8 @@ def load_parameters(path: str | Path | None = None,
     file = Path(path) if path is not None else DEFAULT_PARAMETER_FILE
     raw = read_toml_file(file, "parameter file")
     meta = raw.pop("meta", {})
+    if not isinstance(meta, Mapping):
+        raise InputError(f"{file.name}: [meta] must be a table (name, description)")
     params = Parameters(_validate(raw, origin=str(file.name)), meta, file)
     if isinstance(overrides, Mapping):
         pairs = dict(overrides)

@@ -153,6 +153,10 @@ class LoadingPath:
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
             raise InputError(f"loading path file '{file}' is not a readable CSV: "
                              f"{str(exc).splitlines()[0]}") from None
+        for col in table.columns:  # pandas renames a repeated column NAME to NAME.1
+            name, dot, count = str(col).rpartition(".")
+            if dot and count.isdigit() and name in table.columns:
+                raise InputError(f"{file.name}: column '{name}' appears twice")
         if "time [s]" not in table.columns:
             raise InputError(f"{file.name}: missing column 'time [s]'")
         allowed = {f"strain_{c} [-]" for c in COMPONENTS} | {f"stress_{c} [Pa]" for c in COMPONENTS}
