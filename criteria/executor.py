@@ -133,10 +133,13 @@ _PR_SET_PDEATHSIG = 1
 
 
 def _start_worker(parent: int) -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it kills the workers), and on
-    Linux a worker ends with its parent, however the parent ends (``kill -9`` included), instead
-    of computing for nobody."""
+    """Worker initializer: Ctrl-C is the parent's to handle (it kills the workers), SIGTERM
+    and SIGHUP end a worker at once (not through the handlers a forked worker inherits from the
+    command line), and on Linux a worker ends with its parent, however the parent ends
+    (``kill -9`` included), instead of computing for nobody."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for number in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(number, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
         if os.getppid() != parent:  # the parent ended before the request
@@ -171,14 +174,13 @@ class Executor:
         if self.kind == "serial":
             yield from map(fn, items)
         elif self.kind == "pool":
-            futures = [self._pool.submit(fn, item) for item in items]
-            for future in futures:
-                try:
-                    value = future.result()
-                except BrokenProcessPool:
-                    raise RunInterrupted("a worker process died (killed, or out of "
-                                         "memory)") from None
-                yield value
+            try:  # a worker may die while it computes or between two batches
+                futures = [self._pool.submit(fn, item) for item in items]
+                for future in futures:
+                    yield future.result()
+            except BrokenProcessPool:
+                raise RunInterrupted("a worker process died (killed, or out of "
+                                     "memory)") from None
         else:
             yield from _dask_results(self._client.map(fn, items, pure=False))
 

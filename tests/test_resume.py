@@ -106,7 +106,7 @@ def check_resume(tmp_path: Path, argv: list[str], k: int, how: str,
     plain restart and of other inputs, --resume, byte-for-byte comparison, nothing left."""
     reference, out = tmp_path / "reference", tmp_path / "run"
     first = run(argv, reference)
-    assert first.exit_code == status, (first.output, first.exception)
+    assert first.exit_code == status, (first.stderr.strip().splitlines()[-1:], first.exception)
 
     stopped = stop_after(argv, out, k, how)
     kept = count_records(journal_of(out))
@@ -138,7 +138,8 @@ def check_resume(tmp_path: Path, argv: list[str], k: int, how: str,
     assert count_records(journal_of(out)) == kept
 
     resumed = run(argv, out, "--resume")
-    assert resumed.exit_code == status, (resumed.output, resumed.exception)
+    assert resumed.exit_code == status, (resumed.stderr.strip().splitlines()[-1:],
+                                         resumed.exception)
     expected = first.stdout.replace(str(reference), str(out))
     assert TIMED_TEXT.sub("", resumed.stdout) == TIMED_TEXT.sub("", expected)
     assert_same_outputs(reference, out)
