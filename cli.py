@@ -16,7 +16,7 @@ import click
 
 from pbxmat.dropweight.limits import MAX_DURATION, MAX_VELOCITY
 from pbxmat.errors import InputError, PbxmatError, RunInterrupted, SolverError
-from pbxmat.output import claim_output
+from pbxmat.output import RunDirectory, claim_output
 from pbxmat.parameters import load_parameters
 
 #: exit status of every command (README, "Exit status")
@@ -262,7 +262,7 @@ def params_cmd(params_file: str | None, overrides: tuple[str, ...]) -> None:
 def calibrate_cmd(data: str, meta_file: str | None, fit_names: str, out_dir: str,
                   overwrite: bool, bound_texts: tuple[str, ...], max_evals: int, n_out: int,
                   as_json: bool, params_file: str | None, overrides: tuple[str, ...],
-                  run: Any) -> None:
+                  run: RunDirectory) -> None:
     """Fit calibration parameters to compression tests at several strain rates (docs/data.md).
 
     Exit status 0 if the fit converged, 1 if it did not (outputs are still written), 2 on bad
@@ -350,7 +350,7 @@ def critical_temperature_cmd(geometry: str, size_m: float | None, as_table: bool
 @output_directory("dropweight")
 def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, duration: float,
                    elastic: bool, no_points: bool, as_json: bool, params_file: str | None,
-                   overrides: tuple[str, ...], run: Any) -> None:
+                   overrides: tuple[str, ...], run: RunDirectory) -> None:
     """Drop-weight test: the reduced-order column and points A-G (docs/dropweight.md)."""
     from pbxmat.dropweight import ElasticTablet, run_dropweight, write_outputs
     from pbxmat.dropweight.run import summary_text
@@ -396,7 +396,7 @@ def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, d
 def point_cmd(test: str | None, rate: float | None, strain: float | None,
               confinement: float | None, path_file: str | None, out_dir: str, overwrite: bool,
               n_out: int, method: str, rtol: float, hotspots: bool, as_json: bool,
-              params_file: str | None, overrides: tuple[str, ...], run: Any) -> None:
+              params_file: str | None, overrides: tuple[str, ...], run: RunDirectory) -> None:
     """One material point along a ready-made test or a CSV loading path (issue 2)."""
     from pbxmat.output import atomic_directory, dumps
     from pbxmat.point.driver import TEST_AXIS, run_point
@@ -463,7 +463,7 @@ def point_cmd(test: str | None, rate: float | None, strain: float | None,
 def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, duration: float,
                           workers: int, scheduler: str | None, out_dir: str | None,
                           overwrite: bool, as_json: bool, params_file: str | None,
-                          overrides: tuple[str, ...], run: Any) -> None:
+                          overrides: tuple[str, ...], run: RunDirectory | None) -> None:
     """Critical impact velocity by bisection on the drop-weight verdict (docs/validation.md).
 
     Exit status 0 on a result, 2 on bad input or a bracket that does not hold (nothing written),
@@ -489,7 +489,7 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration)
     load = functools.partial(load_kernels, params)  # before the pool forks
     with open_executor(scheduler, workers, prepare=load,
-                       journal=run and run.journal) as executor:
+                       journal=None if run is None else run.journal) as executor:
         result = critical_velocity(evaluator, low, high, tol, params.apparatus.M_hammer,
                                    workers=workers, executor=executor)
     summary = search_summary(result, evaluator)
@@ -520,7 +520,7 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
 @output_directory("sweep", resumable=True)
 def sweep_cmd(velocities: str, cells: int, duration: float, scheduler: str | None,
               workers: int, out_dir: str, overwrite: bool, as_json: bool,
-              params_file: str | None, overrides: tuple[str, ...], run: Any) -> None:
+              params_file: str | None, overrides: tuple[str, ...], run: RunDirectory) -> None:
     """Drop-weight verdicts, times and peaks at several impact velocities (docs/validation.md).
 
     Exit status 0 when every velocity ran, 1 if a solver failed at some (the others are still
@@ -597,7 +597,7 @@ def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method
                     second_order: bool | None, low: float | None, high: float | None,
                     tol: float | None, cells: int, duration: float, scheduler: str | None,
                     workers: int, as_json: bool, params_file: str | None,
-                    overrides: tuple[str, ...], run: Any) -> None:
+                    overrides: tuple[str, ...], run: RunDirectory) -> None:
     """Global sensitivity: Morris screening or Sobol' indices with SALib (docs/sensitivity.md).
 
     Exit status 0 when every sample has a value, 1 when some have none or no indices could be
@@ -708,7 +708,7 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
                  velocities: str | None, scatter_file: str | None, seed: int, replicates: int,
                  shot_counts: str | None, out_dir: str, overwrite: bool, cells: int,
                  duration: float, scheduler: str | None, workers: int, as_json: bool,
-                 params_file: str | None, overrides: tuple[str, ...], run: Any) -> None:
+                 params_file: str | None, overrides: tuple[str, ...], run: RunDirectory) -> None:
     """Virtual go/no-go drop-weight campaign: H50, sigma and their intervals (docs/campaign.md).
 
     Exit status 0 on an estimate, 1 if a shot failed in a solver or the shots cannot identify

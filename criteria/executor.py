@@ -40,7 +40,7 @@ import signal
 import socket
 import sys
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import CancelledError, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -211,8 +211,10 @@ class Executor:
 
 def _dask_results(futures: list[Any]) -> Iterator[Any]:
     """The results of Dask futures in order; a task Dask gave up on after losing its worker
-    again and again (KilledWorker), or a lost connection to the scheduler, stops the run."""
+    again and again (KilledWorker), or a lost connection to the scheduler (its futures are
+    cancelled), stops the run."""
     from distributed import KilledWorker
+    from distributed.comm.core import CommClosedError
 
     for future in futures:
         try:
@@ -220,7 +222,7 @@ def _dask_results(futures: list[Any]) -> Iterator[Any]:
         except KilledWorker:
             raise RunInterrupted("Dask lost the workers of an evaluation several times "
                                  "(KilledWorker)") from None
-        except (OSError, TimeoutError) as exc:  # CommClosedError is an OSError
+        except (CancelledError, CommClosedError) as exc:
             raise RunInterrupted(f"the connection to the Dask scheduler was lost "
                                  f"({type(exc).__name__})") from None
         yield value

@@ -1,11 +1,16 @@
 """Writing results: a run's directory appears complete or not at all, and never over the user's.
 
-Every command that writes a directory checks the target with :func:`prepare_output` before it
-computes anything, then writes through :func:`atomic_directory`: the files go into a temporary
-sibling ``.NAME.XXXX.tmp`` which is renamed onto ``NAME`` only when every file is in place, so an
-interrupted or failed run never leaves a half-written ``NAME`` (nor its temporary sibling).
+Every command that writes a directory claims the target with :func:`claim_output` before it
+computes anything: the target is checked (:func:`prepare_output`), a lock file beside it names
+the run (a second run onto the same target is refused), and the run's temporary directory
+``.NAME.pbxmat-partial`` is created beside it, which proves the location writable.  The results
+are written through :func:`atomic_directory` into ``.NAME.pbxmat-partial/out``, which is renamed
+onto ``NAME`` only when every file is in place, so an interrupted or failed run never leaves a
+half-written ``NAME``.  The temporary directory also holds the journal of the run's finished
+evaluations (:mod:`pbxmat.journal`): it is kept when the run is interrupted, for ``--resume``,
+and removed with the directory when the results are in place.
 
-The policy (issue 17):
+The policy:
 
 - a target that does not exist, or an empty directory, is written;
 - a directory pbxmat wrote (it holds the marker file :data:`MARKER`, which lists the files of the
@@ -14,8 +19,9 @@ The policy (issue 17):
 - anything else is refused: a non-empty directory pbxmat did not write, a file, a symbolic link,
   the current directory or one of its parents, the home directory and its parents, the
   filesystem root, an empty name, a location under a regular file, an unwritable parent, a
-  read-only target.  The refusal is one line (:class:`~pbxmat.errors.InputError`), and nothing is
-  created.
+  read-only target, a location where the temporary directory cannot be made (under /proc, on a
+  read-only mount, a name too long), a target another live run holds.  The refusal is one line
+  (:class:`~pbxmat.errors.InputError`), and nothing is left behind.
 """
 
 from __future__ import annotations
@@ -355,6 +361,7 @@ class RunDirectory:
                                f"', process {lock.get('pid', '?')}{since}); wait for it to end "
                                "or name another directory")
         self._lock = lock
+        prepare_output(self.text, self.overwrite, self.option)  # as it is now that it is ours
         if self.partial.exists() or self.partial.is_symlink():
             self._take_over(resume)
         else:

@@ -10,6 +10,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -24,7 +25,7 @@ from pbxmat.journal import JOURNAL_FILE, count_records
 from pbxmat.output import PARTIAL_SUFFIX, sibling
 
 ROOT = Path(__file__).resolve().parents[1]
-SEARCH = ["critical-velocity", "--cells", "8", "--duration", "40e-6", "--tol", "1"]
+SEARCH = ["critical-velocity", "--cells", "4", "--duration", "20e-6", "--tol", "1"]
 
 
 def free_port() -> int:
@@ -103,3 +104,39 @@ def test_a_task_whose_workers_keep_dying_stops_the_run_with_one_line():
                                                 r"several times \(KilledWorker\)"), \
             open_executor("local-dask", 1) as executor:
         executor.map(die, [1])
+
+
+def test_a_lost_scheduler_stops_the_run_with_one_line(monkeypatch):
+    """A Dask scheduler and worker of their own (loopback); the scheduler is killed while the
+    worker runs a task: the run stops (RunInterrupted, like Ctrl-C) instead of hanging."""
+    monkeypatch.setattr("criteria.executor.DASK_CONNECT_TIMEOUT_S", 2.0)
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask_cli = [sys.executable, "-m", "distributed.cli"]
+    scheduler = subprocess.Popen([*dask_cli[:2], f"{dask_cli[2]}.dask_scheduler", "--host",
+                                  "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                                 stderr=subprocess.DEVNULL)
+    worker = None
+    try:
+        deadline = time.monotonic() + 60
+        while True:  # until the scheduler listens
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                assert time.monotonic() < deadline
+                time.sleep(0.2)
+        worker = subprocess.Popen([*dask_cli[:2], f"{dask_cli[2]}.dask_worker", address,
+                                   "--nthreads", "1", "--no-dashboard"],
+                                  stderr=subprocess.DEVNULL)
+        killer = threading.Timer(3.0, scheduler.kill)  # while the task runs
+        with pytest.raises(RunInterrupted, match=r"the connection to the Dask scheduler was "
+                                                 r"lost \(FutureCancelledError\)"), \
+                open_executor(address, 1) as executor:
+            killer.start()
+            executor.map(time.sleep, [60.0])
+    finally:
+        for proc in (scheduler, worker):
+            if proc is not None:
+                proc.kill()
+                proc.wait()

@@ -20,12 +20,13 @@ import pytest
 from click.testing import CliRunner
 
 import cli
+from criteria.sweep import SweepPoint
 from pbxmat.journal import JOURNAL_FILE, count_records
 from pbxmat.output import LOCK_SUFFIX, MARKER, PARTIAL_SUFFIX, sibling
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = str(ROOT / "data" / "calibration" / "synthetic_pbx_hmx95.csv")
-TINY = ["--cells", "8", "--duration", "40e-6"]
+TINY = ["--cells", "4", "--duration", "20e-6"]
 #: JSON fields that hold a wall-clock time (the one thing two identical runs differ in)
 TIMED = re.compile(rb'^\s*"(wall_time_s|elapsed_s)": .*$\n?', re.MULTILINE)
 #: the same in a printed table ("; 41 evaluations, 132 model runs, 1.3 s", "... 12.3 s")
@@ -188,16 +189,26 @@ def test_calibrate_resumes_after_sigterm(tmp_path):
 
 
 def test_a_journal_of_another_code_version_is_refused(tmp_path, monkeypatch):
-    argv = ["sweep", "--velocities", "3,4", *TINY]
+    argv = ["sweep", "--velocities", "3,4", *TINY, "--workers", "1"]
     out = tmp_path / "run"
-    stopped = stop_after(argv, out, 1, "SIGINT")
-    assert stopped.returncode == 130
+    real = SweepPoint.__call__
+
+    def stop_at_the_second(self, v):
+        if v == 4.0:
+            raise KeyboardInterrupt
+        return real(self, v)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(SweepPoint, "__call__", stop_at_the_second)
+        stopped = run(argv, out)
+    assert stopped.exit_code == 130 and "1 finished evaluations are kept" in stopped.stderr
     monkeypatch.setattr("pbxmat.journal.code_version", lambda: "0123456789abcdef")
     refused = run(argv, out, "--resume")
     assert refused.exit_code == 2
     line = refused.stderr.strip()
     assert line.startswith("error: --resume: the journal in ") and "\n" not in line
     assert "was written by another version of the code" in line and "--overwrite" in line
+    assert count_records(journal_of(out)) == 1
     # --overwrite discards it and starts again
     fresh = run(argv, out, "--overwrite")
     assert fresh.exit_code == 0, fresh.output
