@@ -164,7 +164,7 @@ def test_the_executor_computes_only_what_the_journal_lacks_in_any_order(tmp_path
     with open_executor(None, workers, journal=Journal.open(path, INPUTS, code="c")) as ex:
         second = ex.map(counted, [6.0, 7.0, 4.0])
         again = list(ex.outcomes(counted, [13.0]))
-    assert second == [first[2], counted(7.0), first[0]]
+    assert second == [first[2], Evaluation(7.0, True, 1e-5 * 7.0, "E", "crack"), first[0]]
     assert second[0].payload == first[2].payload
     assert again == failed[:1]  # a recorded failure is an outcome like any other
-    assert sorted(counted.calls()) == [4.0, 5.0, 6.0, 7.0, 7.0, 8.0, 13.0]  # and the check above
+    assert sorted(counted.calls()) == [4.0, 5.0, 6.0, 7.0, 8.0, 13.0]
