@@ -688,6 +688,28 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
         sys.exit(EXIT_FAILURES)
 
 
+@main.command("cache")
+@click.option("--info", "show", is_flag=True, help="show the cache directories (the default)")
+@click.option("--clear", is_flag=True, help="remove every cached kernel directory")
+@user_errors
+def cache_cmd(show: bool, clear: bool) -> None:
+    """The on-disk cache of the compiled kernels (docs/model.md, "Compiled kernels").
+
+    --info lists its directories, one per source version, with sizes and last use; --clear
+    removes them (nothing else under the cache root), so the next run compiles afresh.
+    """
+    from pbxmat import kernel_cache
+
+    if clear:
+        removed = kernel_cache.clear()
+        size = sum(v.size_bytes for v in removed) / 1e6
+        click.echo(f"removed {len(removed)} kernel cache director"
+                   f"{'y' if len(removed) == 1 else 'ies'} ({size:.1f} MB) from "
+                   f"{kernel_cache.cache_root()}")
+        if not show:
+            return
+    click.echo(kernel_cache.info_text(kernel_cache.cache_info()))
+
 
 if __name__ == "__main__":
     main()

@@ -1,58 +1,331 @@
-"""Where the compiled kernels are cached on disk, keyed by the source that compiled them, and
-how a hot caller gets one specialisation without numba's type dispatch (:func:`specialised`).
+"""Where the compiled kernels are cached on disk, keyed by the source that compiled them, how the
+cache is checked, pruned and cleared, and how a hot caller gets one specialisation without
+numba's type dispatch (:func:`specialised`).
 
 The kernels are numba functions compiled on their first call and cached on disk (a few tens of
 seconds the first time, a fraction of a second afterwards).  numba invalidates a cached function
-when its own file changes, but not when a function it calls from another file does, so a cache
-could outlive an edit or an upgrade of pbxmat and run stale code.  pbxmat therefore keeps its
-cache in a directory named by a hash of every Python source file of the packages pbxmat and
-criteria and of the numba version: any change of the source starts a new cache.  The directory
-is under ``$NUMBA_CACHE_DIR`` when that is set, else ``$XDG_CACHE_HOME/pbxmat`` (default
-``~/.cache/pbxmat``), else a temporary directory when neither is writable.
+when its own file changes, but not when a function or a constant it uses from another file does,
+so a cache could outlive an edit or an upgrade of pbxmat and run stale code.  pbxmat therefore
+keeps its cache in a directory named by a hash of the numba version and of every source file the
+kernels can depend on (:func:`kernel_sources`: the modules that import numba and, transitively,
+every pbxmat module they import): any change of that source starts a new cache, while an edit of
+a module no kernel reaches (the commands, the campaign and sensitivity studies, the criteria)
+keeps it.
+
+The cache root is ``$NUMBA_CACHE_DIR`` when that is set, else ``$XDG_CACHE_HOME/pbxmat``
+(default ``~/.cache/pbxmat``); it holds one ``kernels-<hash>`` directory per source version.
+:func:`configure` (run when pbxmat is imported) checks that the directory can be written; when
+it cannot, the kernels compile into a temporary directory instead, with one notice on stderr,
+never a traceback.  A cached file that numba cannot read back (truncated, damaged) counts as
+missing: that kernel compiles again and its files are rewritten, with one notice.  configure also
+prunes the directories of other source versions that have not been used for a day
+(:func:`prune`), keeping the few most recently used ones (other checkouts on the same machine).
+``pbxmat cache --info`` and ``--clear`` show and remove the cache (:func:`cache_info`,
+:func:`clear`).
 """
 
 from __future__ import annotations
 
+import atexit
+import functools
 import hashlib
 import os
+import re
+import shutil
+import sys
 import tempfile
+import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+PREFIX = "kernels-"
+#: touched by every process that uses a cache directory: its last use
+STAMP = "last-used"
+#: cache directories of other source versions kept beside the current one, however old
+KEEP_OTHER = 3
+#: a directory used within this time is never pruned: another process may be loading it [s]
+PRUNE_AFTER_S = 24 * 3600.0
+#: the packages whose modules can hold kernels or what they use
+PACKAGES = ("pbxmat", "criteria")
+#: set in the environment once a process fell back to a temporary cache, so that the processes
+#: it starts (Dask workers, spawned pools) use the same one without a second notice
+FALLBACK_VARIABLE = "NUMBA_CACHE_DIR"
 
+_ROOT = Path(__file__).resolve().parents[1]
+
+
+def _modules() -> dict[str, Path]:
+    """Module name -> source file of every module of PACKAGES in this checkout."""
+    found = {}
+    for package in PACKAGES:
+        for file in (_ROOT / package).rglob("*.py"):
+            parts = file.relative_to(_ROOT).with_suffix("").parts
+            found[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = file
+    return found
+
+
+#: an import statement: ``import a.b, c`` or ``from a.b import c, d`` (parenthesised or not)
+_IMPORT = re.compile(r"^[ \t]*(?:import[ \t]+([\w., \t]+)|from[ \t]+([\w.]+)[ \t]+import"
+                     r"[ \t]+(\([^)]*\)|[^\n#]*))", re.M)
+
+
+def _imported_names(text: str) -> set[str]:
+    """Every absolute module name a source imports (``from a.b import c`` gives a.b and a.b.c;
+    a regular expression rather than the parser: this runs at every import of pbxmat)."""
+    names: set[str] = set()
+    for plain, module, items in _IMPORT.findall(text):
+        if plain:
+            names.update(n.split()[0] for n in plain.split(",") if n.strip())
+        elif not module.startswith("."):
+            names.add(module)
+            for item in items.strip("() \t").split(","):
+                if item.split():
+                    names.add(f"{module}.{item.split()[0]}")
+    return names
+
+
+def kernel_sources() -> list[Path]:
+    """The source files the compiled kernels can depend on, sorted: every module of pbxmat and
+    criteria that imports numba, and every module of theirs those import, transitively, with
+    the packages above each (a kernel reads only its own module's globals, which come from its
+    code or its imports)."""
+    modules = _modules()
+    texts = {name: file.read_text() for name, file in modules.items()}
+    todo = [name for name, text in texts.items()
+            if "numba" in text and "numba" in {n.split(".")[0] for n in _imported_names(text)}]
+    seen = set(todo)
+    while todo:
+        for imported in _imported_names(texts[todo.pop()]):
+            parts = imported.split(".")
+            for i in range(1, len(parts) + 1):
+                name = ".".join(parts[:i])
+                if name in modules and name not in seen:
+                    seen.add(name)
+                    todo.append(name)
+    return sorted(modules[name] for name in seen)
+
+
+@functools.lru_cache(maxsize=1)
 def source_hash() -> str:
-    """A hash of the source of the compiled kernels and of the numba version (16 hex digits)."""
+    """A hash of the kernels' source (:func:`kernel_sources`) and of the numba version (16 hex
+    digits)."""
     import numba
 
-    root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256(numba.__version__.encode())
-    for package in ("pbxmat", "criteria"):
-        for file in sorted((root / package).rglob("*.py")):
-            digest.update(str(file.relative_to(root)).encode())
-            digest.update(file.read_bytes())
+    for file in kernel_sources():
+        digest.update(str(file.relative_to(_ROOT)).encode())
+        digest.update(file.read_bytes())
     return digest.hexdigest()[:16]
 
 
-def configure() -> Path:
-    """Point numba's cache at the directory of this source (see the module docstring) and
-    return it; must run before the first kernel is defined."""
-    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "pbxmat")
-    for candidate in (Path(base), Path(tempfile.gettempdir()) / "pbxmat-numba"):
-        target = candidate / f"kernels-{source_hash()}"
+def cache_root() -> Path:
+    """The directory that holds the ``kernels-<hash>`` directories (see the module docstring)."""
+    return Path(os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "pbxmat"))
+
+
+def _writable(directory: Path) -> str | None:
+    """Why files cannot be written into ``directory`` (created if missing), or None."""
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+    except OSError as exc:
+        return f"{type(exc).__name__}: {exc.strerror or exc}"
+    return None
+
+
+def _touch(directory: Path) -> None:
+    try:
+        (directory / STAMP).touch()
+    except OSError:
+        pass
+
+
+def last_used(directory: Path) -> float:
+    """When a process last used a cache directory (its stamp, else the directory itself) [s
+    since the epoch]."""
+    for path in (directory / STAMP, directory):
         try:
-            target.mkdir(parents=True, exist_ok=True)
+            return path.stat().st_mtime
         except OSError:
             continue
-        if os.access(target, os.W_OK):
-            import numba
+    return 0.0
 
-            numba.config.CACHE_DIR = str(target)
-            return target
-    return Path(base)  # pragma: no cover - no writable place: numba compiles without a cache
+
+def _versions(root: Path) -> list[Path]:
+    """The ``kernels-<hash>`` directories under ``root``, most recently used first."""
+    try:
+        found = [p for p in root.iterdir() if p.name.startswith(PREFIX) and p.is_dir()]
+    except OSError:
+        return []
+    return sorted(found, key=last_used, reverse=True)
+
+
+def prune(root: Path, current: Path, *, keep_other: int = KEEP_OTHER,
+          older_than_s: float = PRUNE_AFTER_S, now: float | None = None) -> list[Path]:
+    """Remove the cache directories of other source versions under ``root``: all but the
+    ``keep_other`` most recently used, and of those only the ones not used for ``older_than_s``
+    [s].  Returns the directories removed (a directory that cannot be removed is left)."""
+    now = time.time() if now is None else now
+    others = [p for p in _versions(root) if p != current]
+    removed = []
+    for directory in others[keep_other:]:
+        if now - last_used(directory) >= older_than_s:
+            shutil.rmtree(directory, ignore_errors=True)
+            if not directory.exists():
+                removed.append(directory)
+    return removed
+
+
+_NOTICES: set[str] = set()
+
+
+def _notice(text: str) -> None:
+    """One line on stderr (the commands' notices start the same way), once per process."""
+    if text not in _NOTICES:
+        _NOTICES.add(text)
+        print(f"notice: {text}", file=sys.stderr, flush=True)
+
+
+def _guard_loads() -> None:
+    """Make numba treat a cached index or data file that it cannot read back (truncated,
+    overwritten with junk) as missing instead of raising: the kernel is compiled again and
+    numba's save rewrites the file (atomically, by rename), which repairs the cache.  One
+    notice per process names the first such file.  numba itself only tolerates a missing
+    file, so its two loaders are wrapped (``numba.core.caching.IndexDataCacheFile``)."""
+    from numba.core import caching
+
+    cls = caching.IndexDataCacheFile
+    if getattr(cls, "_pbxmat_guarded", False):
+        return
+    load_index, load_data = cls._load_index, cls._load_data
+
+    def damaged(path: str) -> None:
+        _notice(f"kernel cache: damaged file {path}; compiling its kernels again (a few "
+                "seconds each) and rewriting it")
+
+    def guarded_index(self: Any) -> dict:
+        try:
+            return load_index(self)
+        except Exception:  # noqa: BLE001 - any unreadable index is a damaged one
+            damaged(self._index_path)
+            return {}
+
+    def guarded_data(self: Any, name: str) -> Any:
+        try:
+            return load_data(self, name)
+        except OSError:
+            raise  # numba's own case: a file removed under its index, a miss
+        except Exception:  # noqa: BLE001 - any unreadable data file is a damaged one
+            damaged(self._data_path(name))
+            raise OSError(f"damaged cache file {name}") from None  # numba: a miss
+
+    cls._load_index, cls._load_data = guarded_index, guarded_data
+    cls._pbxmat_guarded = True
+
+
+def _use(directory: Path) -> Path:
+    import numba
+
+    _guard_loads()
+    numba.config.CACHE_DIR = str(directory)
+    return directory
+
+
+def configure() -> Path:
+    """Point numba's cache at the directory of this source (the module docstring) and return
+    it; must run before the first kernel is defined.
+
+    When that directory cannot be written, the kernels compile into a new temporary directory
+    instead (one notice on stderr; removed when this process exits), which the processes this
+    one starts use too (``$NUMBA_CACHE_DIR``).  A damaged cached file is compiled again and
+    rewritten (:func:`_guard_loads`)."""
+    root = cache_root()
+    target = root / f"{PREFIX}{source_hash()}"
+    problem = _writable(target)
+    if problem is None:
+        _touch(target)
+        prune(root, target)
+        return _use(target)
+    fallback = Path(tempfile.mkdtemp(prefix="pbxmat-kernels-"))
+    atexit.register(shutil.rmtree, fallback, ignore_errors=True)
+    _notice(f"kernel cache {target} cannot be written ({problem}); compiling the kernels into "
+            f"{fallback} for this run (about a minute)")
+    os.environ[FALLBACK_VARIABLE] = str(fallback)
+    return _use(fallback / f"{PREFIX}{source_hash()}")
+
+
+@dataclass(frozen=True)
+class CacheVersion:
+    """One ``kernels-<hash>`` directory: its path, size [bytes], cached files (index and data)
+    and last use [s since the epoch]; ``current`` for this source's."""
+
+    path: Path
+    size_bytes: int
+    files: int
+    last_used_s: float
+    current: bool
+
+
+def _size(directory: Path) -> tuple[int, int]:
+    total = count = 0
+    for file in directory.rglob("*"):
+        try:
+            if file.is_file():
+                total += file.stat().st_size
+                count += file.suffix in (".nbi", ".nbc")
+        except OSError:
+            continue
+    return total, count
+
+
+def cache_info(root: Path | None = None) -> list[CacheVersion]:
+    """The cache directories under ``root`` (default :func:`cache_root`), most recently used
+    first."""
+    root = cache_root() if root is None else root
+    current = f"{PREFIX}{source_hash()}"
+    out = []
+    for directory in _versions(root):
+        size, files = _size(directory)
+        out.append(CacheVersion(directory, size, files, last_used(directory),
+                                directory.name == current))
+    return out
+
+
+def clear(root: Path | None = None) -> list[CacheVersion]:
+    """Remove every ``kernels-<hash>`` directory under ``root`` (default :func:`cache_root`),
+    nothing else there; returns what was removed.  The next run compiles afresh."""
+    removed = []
+    for version in cache_info(root):
+        shutil.rmtree(version.path, ignore_errors=True)
+        if not version.path.exists():
+            removed.append(version)
+    return removed
+
+
+def _megabytes(size: int) -> str:
+    return f"{size / 1e6:.1f} MB"
+
+
+def info_text(versions: list[CacheVersion], root: Path | None = None) -> str:
+    """The readable block of ``pbxmat cache --info``: the root, then one line per directory
+    (current or not, size, cached files, last use)."""
+    root = cache_root() if root is None else root
+    lines = [f"kernel cache {root}: {len(versions)} source version(s), "
+             f"{_megabytes(sum(v.size_bytes for v in versions))}"]
+    for v in versions:
+        used = time.strftime("%Y-%m-%d %H:%M", time.localtime(v.last_used_s))
+        mark = "this source" if v.current else "other source"
+        lines.append(f"  {v.path.name}  {mark:<12}  {_megabytes(v.size_bytes):>9}  "
+                     f"{v.files:5d} files  last used {used}")
+    if not any(v.current for v in versions):
+        lines.append(f"  {PREFIX}{source_hash()}  this source: not compiled yet")
+    return "\n".join(lines)
 
 
 def cvode_state(size: int) -> np.ndarray:

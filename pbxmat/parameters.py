@@ -33,11 +33,16 @@ from pbxmat.errors import InputError
 def shipped_file(name: str) -> Path:
     """A file of the shipped data (the repository's data/ folder, installed as the package
     ``pbxmat.data``), wherever pbxmat is installed, e.g. ``shipped_file("pbx_hmx95.toml")``;
-    in a checkout used without installing, its data/ folder."""
+    in a checkout (pbxmat/ beside data/ and pyproject.toml), that checkout's data/ folder, so
+    that a second checkout on the path is not served the data of the one installed in
+    editable mode."""
+    root = Path(__file__).resolve().parents[1]
+    if (root / "pyproject.toml").is_file() and (root / "data" / name).is_file():
+        return root / "data" / name
     try:
         return Path(str(files("pbxmat.data").joinpath(name)))
-    except ModuleNotFoundError:  # not installed: pbxmat/ beside data/ in the checkout
-        return Path(__file__).resolve().parents[1] / "data" / name
+    except ModuleNotFoundError:  # not installed, and not a file of the checkout either
+        return root / "data" / name
 
 
 DEFAULT_PARAMETER_FILE = shipped_file("pbx_hmx95.toml")

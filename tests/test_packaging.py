@@ -31,7 +31,10 @@ def test_every_package_of_the_checkout_goes_into_the_wheel():
 def test_shipped_parameter_sets_are_package_resources():
     resource = files("pbxmat.data").joinpath("pbx_hmx95.toml")
     assert resource.is_file()
-    assert DEFAULT_PARAMETER_FILE == shipped_file("pbx_hmx95.toml") == Path(str(resource))
+    assert DEFAULT_PARAMETER_FILE == shipped_file("pbx_hmx95.toml")
     for toml in (ROOT / "data").glob("*.toml"):  # every shipped set is found the same way
-        assert shipped_file(toml.name).read_bytes() == toml.read_bytes()
+        # from a checkout its own data/, even when another checkout is installed in editable
+        # mode (whose data/ the resource then names)
+        assert shipped_file(toml.name) == toml
+        assert files("pbxmat.data").joinpath(toml.name).is_file()
     assert load_parameters().path == DEFAULT_PARAMETER_FILE
