@@ -166,7 +166,8 @@ def main() -> None:
     counts = sorted({int(w) for w in args.workers_list.split(",")} - {DEFAULT_WORKERS})
 
     new = current_environment().with_params(args.params)
-    base = None if args.skip_baseline else baseline_environment(args.baseline_python)
+    base = (None if args.skip_baseline
+            else baseline_environment(args.baseline_python, args.baseline_root))
     print(new.source())
     if base is not None:
         print(base.source())

@@ -190,7 +190,8 @@ def main() -> None:
         parser.error("--repeat must be >= 1")
 
     new = current_environment().with_params(args.params)
-    base = None if args.skip_baseline else baseline_environment(args.baseline_python)
+    base = (None if args.skip_baseline
+            else baseline_environment(args.baseline_python, args.baseline_root))
     print(new.source())
     if base is not None:
         print(base.source())

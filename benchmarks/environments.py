@@ -80,9 +80,18 @@ def current_environment() -> Environment:
     return Environment("new", Path(sys.executable))
 
 
-def baseline_environment(python: str | None) -> Environment | None:
-    """The baseline interpreter of ``--baseline-python`` (default /work/baseline/.venv/bin/python
-    when it exists); None, with a printed note, when there is none."""
+def baseline_environment(python: str | None, root: str | None = None) -> Environment | None:
+    """The baseline of ``--baseline-root`` (a checkout of the baseline commit, e.g. from ``git
+    archive 1b2f049``, run by this interpreter with it first on PYTHONPATH and on its own
+    shipped parameter file) or of ``--baseline-python`` (default
+    /work/baseline/.venv/bin/python when it exists); None, with a printed note, when there is
+    none."""
+    if root is not None:
+        checkout = Path(root).resolve()
+        if not (checkout / "pbxmat" / "__init__.py").is_file():
+            sys.exit(f"error: --baseline-root {root}: no pbxmat checkout there")
+        return Environment("baseline", Path(sys.executable), {"PYTHONPATH": str(checkout)},
+                           str(checkout / "data" / "pbx_hmx95.toml"))
     path = Path(python) if python else DEFAULT_BASELINE_PYTHON
     if not path.exists():
         print(f"note: no baseline python at {path}: the baseline columns are skipped")
@@ -94,6 +103,10 @@ def add_baseline_option(parser: Any) -> None:
     parser.add_argument("--baseline-python", default=None, metavar="PATH",
                         help="python of the baseline environment "
                              f"[default: {DEFAULT_BASELINE_PYTHON} if it exists]")
+    parser.add_argument("--baseline-root", default=None, metavar="DIR",
+                        help="a checkout of the baseline commit, run by this python with DIR "
+                             "on PYTHONPATH and its own data/pbx_hmx95.toml (instead of "
+                             "--baseline-python)")
 
 
 class Worker:

@@ -57,6 +57,10 @@ class Evaluation:
         Its hot-spot mechanism (crack, void or wall).
     payload : dict
         Anything else the caller wants to keep with the evaluation (not compared).
+    margin : float or None
+        Ignition margin (``criteria.margin``): > 0 when ignited, <= 0 when not, continuous on
+        each side of the threshold; None when unknown (the search then bisects).  It places
+        the next velocities only; the verdicts decide the bracket.
     """
 
     velocity_m_s: float
@@ -65,13 +69,16 @@ class Evaluation:
     first_ignition_point: str | None = None
     mechanism: str | None = None
     payload: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    margin: float | None = field(default=None, compare=False)
 
     @classmethod
     def from_verdict(cls, velocity_m_s: float, verdict: TabletVerdict,
-                     payload: dict[str, Any] | None = None) -> Evaluation:
+                     payload: dict[str, Any] | None = None,
+                     margin: float | None = None) -> Evaluation:
         """The evaluation of a :class:`criteria.verdict.TabletVerdict` at ``velocity_m_s`` [m/s]."""
         return cls(velocity_m_s, verdict.ignited, verdict.ignition_time_s,
-                   verdict.first_ignition_point, verdict.mechanism, dict(payload or {}))
+                   verdict.first_ignition_point, verdict.mechanism, dict(payload or {}),
+                   margin)
 
     def describe(self) -> str:
         """One line: 'ignites (first at F, 81 us)' or 'does not ignite'."""
@@ -84,10 +91,11 @@ class Evaluation:
         return "ignites" + (f" ({', '.join(where)})" if where else "")
 
     def as_summary(self) -> dict[str, Any]:
-        """JSON-ready record: velocity, verdict, ignition time, point and mechanism."""
+        """JSON-ready record: velocity, verdict, ignition time, point, mechanism and margin."""
         return {"velocity_m_s": self.velocity_m_s, "ignited": self.ignited,
                 "ignition_time_s": self.ignition_time_s,
-                "first_ignition_point": self.first_ignition_point, "mechanism": self.mechanism}
+                "first_ignition_point": self.first_ignition_point, "mechanism": self.mechanism,
+                "margin": self.margin}
 
 
 @dataclass(frozen=True)
@@ -150,14 +158,14 @@ class CriticalVelocityResult:
 
 
 def planned_evaluations(low: float, high: float, tol: float, workers: int = 1) -> int:
-    """Most evaluations a search from a clean cache makes (the progress bar's first total).
+    """Most evaluations a search from a clean cache makes with evenly spaced rounds (the
+    progress bar's first total).
 
-    The count repeats the search's own interval arithmetic (no logarithm rounding) for the case
-    in which the first round leaves one end of the bracket unevaluated, so that the second round
-    evaluates it beside ``workers - 1`` interior points.  With one worker that is every search
-    (ceil(log2((high - low) / tol)) midpoints and one end); with k > 1 workers a first round
-    whose verdicts differ saves that round's end and the search makes k ceil(log_(k+1)((high -
-    low) / tol)) evaluations.
+    The count repeats the search's own interval arithmetic (no logarithm rounding): rounds of
+    ``workers`` interior points until the bracket is within ``tol``, then the one end that no
+    interior verdict stood in for (every interior point ignited, or none did).  A search whose
+    interior verdicts bracket the threshold makes one evaluation fewer; one placed by the
+    margin (:class:`Placement`) may make more or fewer.
 
     Parameters
     ----------
@@ -170,29 +178,86 @@ def planned_evaluations(low: float, high: float, tol: float, workers: int = 1) -
     -------
     int
     """
-    return _remaining_evaluations(high - low, tol, workers, unevaluated_ends=2, started=False)
+    return _remaining_evaluations(high - low, tol, workers, unevaluated_ends=2)
 
 
-def _round_plan(width: float, tol: float, workers: int, unevaluated_ends: int,
-                started: bool) -> tuple[int, int]:
-    """(ends, interior points) of the next round: the first round evaluates interior points
-    only unless the bracket is already within ``tol``; later rounds evaluate the ends not yet
-    known first."""
-    ends = unevaluated_ends if (started or width <= tol) else 0
-    interior = max(workers - ends, 0) if width > tol else 0
-    return ends, interior
+def _round_plan(width: float, tol: float, workers: int, unevaluated_ends: int
+                ) -> tuple[int, int]:
+    """(ends, interior points) of the next round: interior points only while the bracket is
+    wider than ``tol``, then the ends not yet known (the module docstring)."""
+    if width > tol:
+        return 0, workers
+    return unevaluated_ends, 0
 
 
-def _remaining_evaluations(width: float, tol: float, workers: int, unevaluated_ends: int,
-                           started: bool) -> int:
+def _remaining_evaluations(width: float, tol: float, workers: int, unevaluated_ends: int) -> int:
     count = 0
-    while width > tol or unevaluated_ends:
-        ends, interior = _round_plan(width, tol, workers, unevaluated_ends, started)
-        count += ends + interior
-        width /= interior + 1
-        unevaluated_ends = 0 if ends else min(unevaluated_ends, 1)
-        started = True
-    return count
+    while width > tol:
+        count += workers
+        width /= workers + 1
+        unevaluated_ends = min(unevaluated_ends, 1)  # a round's verdicts stand in for one end
+    return count + unevaluated_ends
+
+
+class Placement:
+    """Where the interior velocities of a round go (module docstring, "Guided by the margin").
+
+    Without a margin at both bracket ends, or after a round that did not halve the bracket, the
+    n interior points split the bracket evenly (bisection, trisection).  Otherwise they centre
+    on the threshold estimate of the Illinois variant of regula falsi: the zero of the straight
+    line through the two ends' margins, the margin of an end that survived two rounds in a row
+    halved each further round (so that a one-sided approach still closes in); n > 1 points are
+    spread around the estimate at ``spread`` times the even spacing, a spread divided by n + 1
+    after every round whose threshold lay between the outermost of them (the estimate held) and
+    reset to one otherwise.  Every point keeps at least ``tol / 2`` and a tenth of the even
+    spacing from both ends, so each round shrinks the bracket.  Deterministic: the state
+    depends only on the verdicts and margins, not on which worker finished first.
+    """
+
+    def __init__(self) -> None:
+        self.spread = 1.0
+        self.kept: str | None = None  # which end survived the last round: "low" or "high"
+        self.scale = {"low": 1.0, "high": 1.0}
+        self.guided = False  # the last round was placed by the estimate
+        self.last: tuple[float, float] | None = None  # the last round's outermost points
+
+    def interior(self, low: float, high: float, n: int, ev_low: Evaluation | None,
+                 ev_high: Evaluation | None, tol: float, width_before: float | None
+                 ) -> list[float]:
+        """The n interior velocities of the next round in the bracket (low, high) [m/s]."""
+        width = high - low
+        even = [low + i * width / (n + 1) for i in range(1, n + 1)]
+        margins = (None if ev_low is None else ev_low.margin,
+                   None if ev_high is None else ev_high.margin)
+        stalled = width_before is not None and width > 0.5 * width_before
+        self.guided = False
+        if n < 1 or None in margins or stalled or not margins[0] <= 0.0 < margins[1]:
+            self.spread = 1.0
+            return even
+        m_lo = margins[0] * self.scale["low"]
+        m_hi = margins[1] * self.scale["high"]
+        estimate = low + width * (-m_lo) / (m_hi - m_lo)
+        gap = self.spread * width / (n + 1)
+        guard = max(0.5 * tol, 0.1 * width / (n + 1))
+        points = [estimate + (i - 0.5 * (n - 1)) * gap for i in range(n)]
+        if points[-1] - points[0] > width - 2.0 * guard:  # no room to spread: even
+            return even
+        shift = max(low + guard - points[0], 0.0) - max(points[-1] - (high - guard), 0.0)
+        self.guided = True
+        self.last = (points[0] + shift, points[-1] + shift)
+        return [p + shift for p in points]
+
+    def update(self, low: float, high: float, kept: str | None) -> None:
+        """Record the outcome of a round: the new bracket and which old end it kept (None:
+        neither, the threshold lay between two interior points)."""
+        if self.guided and self.last is not None:
+            held = self.last[0] - 1e-12 <= low and high <= self.last[1] + 1e-12
+            self.spread = self.spread / 4.0 if held else 1.0
+        if kept is not None and kept == self.kept:
+            self.scale[kept] *= 0.5
+        else:
+            self.scale = {"low": 1.0, "high": 1.0}
+        self.kept = kept
 
 
 #: the finest bracket width a search accepts [m/s]: far below the spread of any drop-weight
@@ -298,15 +363,16 @@ def critical_velocity(
     # the bracket's ends: their evaluations, None for a given end not evaluated yet
     ev_low: Evaluation | None = None
     ev_high: Evaluation | None = None
-    started = False
+    placement = Placement()
+    width_before: float | None = None
     try:
         with (open_executor(None, workers) if executor is None
               else nullcontext(executor)) as runner:
             while high - low > tol or ev_low is None or ev_high is None:
                 unknown = [v for v, ev in ((low, ev_low), (high, ev_high)) if ev is None]
-                n_ends, n_in = _round_plan(high - low, tol, workers, len(unknown), started)
-                step = (high - low) / (n_in + 1)
-                interior = [low + i * step for i in range(1, n_in + 1)]
+                n_ends, n_in = _round_plan(high - low, tol, workers, len(unknown))
+                interior = placement.interior(low, high, n_in, ev_low, ev_high, tol,
+                                              width_before)
                 results = run(unknown[:n_ends] + interior)
                 for ev in results[:n_ends]:
                     if ev.velocity_m_s == low:
@@ -321,10 +387,12 @@ def critical_velocity(
                 row = [ev_low, *results[n_ends:], ev_high]
                 at = [low, *interior, high]
                 j = next(i for i in range(1, len(row)) if row[i] is None or row[i].ignited)
+                width_before = high - low
+                placement.update(at[j - 1], at[j], "low" if j == 1 else
+                                 "high" if j == len(row) - 1 else None)
                 ev_low, ev_high, low, high = row[j - 1], row[j], at[j - 1], at[j]
                 bar.total = bar.done + _remaining_evaluations(
-                    high - low, tol, workers, (ev_low is None) + (ev_high is None), True)
-                started = True
+                    high - low, tol, workers, (ev_low is None) + (ev_high is None))
     finally:
         bar.close()
 

@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from criteria.critical_velocity import CriticalVelocityResult, Evaluation
+from criteria.margin import point_margins, tablet_margin
 from criteria.monotone import describe
 from criteria.verdict import PointSignals, PointVerdict, TabletVerdict, assess, tablet_verdict
 from pbxmat.errors import InputError, SolverError
@@ -154,10 +155,16 @@ def evaluation_of_run(velocity: float, run: Any, params: Parameters) -> Evaluati
     Returns
     -------
     Evaluation
-        Verdict at the run's velocity; ``payload["points"]`` holds :func:`point_records`.
+        Verdict at the run's velocity with its ignition margin (``criteria.margin``);
+        ``payload["points"]`` holds :func:`point_records`, each with its site margins
+        (``margin_by_site``).
     """
     verdicts, tablet = run_verdicts(run, params)
-    return Evaluation.from_verdict(velocity, tablet, {"points": point_records(run, verdicts)})
+    margins = {name: point_margins(params, result) for name, result in run.points.items()}
+    records = [{**record, "margin_by_site": margins[record["point"]]}
+               for record in point_records(run, verdicts)]
+    margin = tablet_margin(margins, {v.point for v in verdicts if v.ignited}, tablet.ignited)
+    return Evaluation.from_verdict(velocity, tablet, {"points": records}, margin)
 
 
 @dataclass(frozen=True)
@@ -268,7 +275,7 @@ def evaluations_table(result: CriticalVelocityResult) -> pd.DataFrame:
     -------
     pandas.DataFrame
         order, velocity_m_s [m/s], ignited, verdict, ignition_time_s [s],
-        first_ignition_point, mechanism.
+        first_ignition_point, mechanism, margin (``criteria.margin``).
     """
     return pd.DataFrame([{"order": i, **e.as_summary(), "verdict": e.describe()}
                          for i, e in enumerate(result.evaluations)])

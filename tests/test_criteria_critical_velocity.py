@@ -43,23 +43,24 @@ def test_bisection_recovers_threshold_with_theoretical_evaluation_count(low, hig
     assert r.low_m_s < v_c <= r.high_m_s
     assert r.high_m_s - r.low_m_s <= tol
     assert abs(r.critical_velocity_m_s - v_c) <= tol / 2
-    # every midpoint, and the one end the first midpoint leaves unevaluated (both ends when
-    # the bracket is within tol from the start)
+    # every midpoint, and an end only where no midpoint's verdict stands in for it (both ends
+    # when the bracket is within tol from the start)
     midpoints = max(math.ceil(math.log2((high - low) / tol)), 0)
-    expected = midpoints + 1 if midpoints else 2
+    sides = {e.ignited for e in r.evaluations if low < e.velocity_m_s < high}
+    expected = midpoints + 2 - len(sides)
     assert len(ev.calls) == expected == r.n_evaluated == len(r.evaluations)
-    assert planned_evaluations(low, high, tol) == expected
+    assert planned_evaluations(low, high, tol) == midpoints + (1 if midpoints else 2)
+    assert {low, high} & set(ev.calls) == {e for e, lit in ((low, False), (high, True))
+                                           if lit not in sides}
     assert [e.velocity_m_s for e in r.evaluations] == ev.calls  # the log is in evaluation order
 
 
 def test_each_evaluation_is_the_midpoint_of_the_current_bracket():
     r = critical_velocity(Threshold(4.3), 1.0, 12.0, 0.05, M, progress=False)
     lo, hi = 1.0, 12.0
-    first, end, *rest = r.evaluations
-    assert first.velocity_m_s == 6.5 and first.ignited
-    assert end.velocity_m_s == lo and not end.ignited  # the end the bracket leans on, next
-    hi = first.velocity_m_s
-    for e in rest:
+    assert r.evaluations[0].velocity_m_s == 6.5 and r.evaluations[0].ignited
+    assert lo not in {e.velocity_m_s for e in r.evaluations}  # 3.75 stands in for it
+    for e in r.evaluations:
         assert e.velocity_m_s == 0.5 * (lo + hi)
         lo, hi = (lo, e.velocity_m_s) if e.ignited else (e.velocity_m_s, hi)
     assert (lo, hi) == (r.low_m_s, r.high_m_s)
@@ -82,11 +83,12 @@ def test_bracket_errors_are_one_clear_line_and_stop_the_search():
     with pytest.raises(InputError) as err:
         critical_velocity(ev, 6.0, 12.0, 0.05, M, progress=False)
     assert str(err.value) == "low = 6 m/s ignites (first at F, 81 us): lower the bracket"
-    assert ev.calls == [9.0, 6.0]  # the midpoint ignites, so low is evaluated next, and stops it
+    # every midpoint ignites, so the bracket closes in on low, which is evaluated last
+    assert ev.calls[0] == 9.0 and ev.calls[-1] == 6.0 and ev.calls[-2] - 6.0 <= 0.05
     ev = Counting(Threshold(4.3))
     with pytest.raises(InputError, match=r"^high = 4 m/s does not ignite: raise the bracket$"):
         critical_velocity(ev, 1.0, 4.0, 0.05, M, progress=False)
-    assert ev.calls == [2.5, 4.0]
+    assert ev.calls[0] == 2.5 and ev.calls[-1] == 4.0 and 4.0 - ev.calls[-2] <= 0.05
 
 
 def test_bracket_error_with_two_workers_comes_in_the_second_round():
@@ -137,19 +139,19 @@ def test_progress_bar_on_stderr_and_silent_when_off(capsys):
     # not a terminal: one line per event (pbxmat.progress)
     lines = err.splitlines()
     assert lines[0] == "critical velocity 0/9: evaluating v = 6.5 m/s"
-    assert lines[-1].startswith("critical velocity 9/9: v = ") and err.endswith("\n")
+    assert lines[-1].startswith("critical velocity 8/8: v = ") and err.endswith("\n")
     critical_velocity(Threshold(4.3), 1.0, 12.0, 0.05, M, progress=False)
     assert capsys.readouterr() == ("", "")
 
 
 def _rounds(evaluations, low, high, workers):
-    """Replay a search's log round by round: each round's velocities must be the bracket's ends
-    not evaluated yet and its equally spaced interior points; returns the rounds and the final
-    bracket."""
+    """Replay a search's log round by round: each round's velocities must be the bracket's
+    equally spaced interior points while it is wider than tol, then the ends not evaluated yet;
+    returns the rounds and the final bracket."""
     lo, hi, known, rounds, i = low, high, set(), [], 0
     while hi - lo > 0.05 or not {lo, hi} <= known:
-        ends = [v for v in (lo, hi) if v not in known] if rounds or hi - lo <= 0.05 else []
-        n_in = workers - len(ends) if hi - lo > 0.05 else 0
+        ends = [v for v in (lo, hi) if v not in known] if hi - lo <= 0.05 else []
+        n_in = workers if hi - lo > 0.05 else 0
         want = ends + [lo + j * (hi - lo) / (n_in + 1) for j in range(1, n_in + 1)]
         got = evaluations[i:i + len(want)]
         assert [e.velocity_m_s for e in got] == want
@@ -163,7 +165,7 @@ def _rounds(evaluations, low, high, workers):
     return rounds, (lo, hi)
 
 
-@pytest.mark.parametrize("v_c, n_expected", [(6.5, 10), (4.3, 12), (11.99, 12)])
+@pytest.mark.parametrize("v_c, n_expected", [(6.5, 10), (4.3, 10), (11.99, 11)])
 def test_trisection_with_two_workers_is_deterministic_and_correct(v_c, n_expected):
     runs = [critical_velocity(Threshold(v_c), 1.0, 12.0, 0.05, M, workers=2, progress=False)
             for _ in range(2)]
@@ -171,16 +173,14 @@ def test_trisection_with_two_workers_is_deterministic_and_correct(v_c, n_expecte
     assert runs[0] == runs[1]
     assert all(e.payload["pid"] != os.getpid() for e in r.evaluations)  # ran in the pool
     assert r.low_m_s < v_c <= r.high_m_s and r.high_m_s - r.low_m_s <= 0.05
-    assert r.n_evaluated == n_expected <= planned_evaluations(1.0, 12.0, 0.05, workers=2) == 12
+    assert r.n_evaluated == n_expected <= planned_evaluations(1.0, 12.0, 0.05, workers=2) == 11
     rounds, bracket = _rounds(r.evaluations, 1.0, 12.0, 2)
     assert bracket == (r.low_m_s, r.high_m_s)
-    # evaluating both ends first takes 1 + ceil(log3(11 / 0.05)) = 6 rounds of two
-    assert all(len(x) == 2 for x in rounds) and len(rounds) <= 6
+    # ceil(log3(11 / 0.05)) = 5 rounds of two, and an end only where no interior verdict
+    # stands in for it: 12 m/s for a threshold above every interior point
+    assert [len(x) for x in rounds] == [2] * 5 + ([1] if v_c == 11.99 else [])
     velocities = {e.velocity_m_s for e in r.evaluations}
-    # the first round brackets 6.5 m/s (4.667 does not ignite, 8.333 does): no end is evaluated;
-    # 4.3 m/s lies below 4.667, so low is evaluated in the second round (12 never)
-    assert (1.0 in velocities, 12.0 in velocities) == {6.5: (False, False), 4.3: (True, False),
-                                                        11.99: (False, True)}[v_c]
+    assert (1.0 in velocities, 12.0 in velocities) == (False, v_c == 11.99)
 
 
 def test_evaluation_from_tablet_verdict():
@@ -200,4 +200,4 @@ def test_planned_evaluations_bound_every_search_and_are_reached(workers):
                                 progress=False).n_evaluated
               for v_c in (1.01, 3.2, 5.5, 6.5, 8.0, 10.4, 11.99)]
     assert max(counts) == plan
-    assert min(counts) == (plan if workers == 1 else plan - workers)
+    assert min(counts) == plan - 1  # the interior verdicts stand in for both ends

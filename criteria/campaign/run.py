@@ -8,7 +8,9 @@ impact velocity v = sqrt(2 g h) of its drop height h, on the parameter set of it
 Samples: replicate r, shot j uses row r * shots + j of ``Scatter.sample(replicates * shots,
 seed)``, so a seed fixes every sample, and the first n shots of a campaign are the campaign of n
 shots.  Sequential designs (bruceton, neyer, langlie) run their shots one after the other inside
-one worker, their replicates in parallel through a :class:`criteria.executor.Executor`; the grid
+one worker, their replicates in parallel through a :class:`criteria.executor.Executor`; a single
+replicate on k workers runs ahead instead (:func:`run_sequence_ahead`: the next shot and the
+k - 1 that follow it on guessed verdicts at once, the same shots in fewer rounds); the grid
 sends every shot of every replicate to the executor at once.  Results come back in input order,
 so the campaign is the same whichever executor ran it.
 
@@ -164,6 +166,54 @@ def run_sequence(design: Any, evaluate: Callable[[ShotInput], Evaluation], repli
     return shots
 
 
+def guess_go(levels: Sequence[float], goes: Sequence[bool], level: float) -> bool:
+    """A guess of the verdict of the next shot at ``level`` for running ahead
+    (:func:`run_sequence_ahead`): go above the mean of the levels so far, no go below it; at
+    the mean the opposite of the last verdict (an up-and-down series alternates near H50);
+    go for a first shot."""
+    if not levels:
+        return True
+    mean = float(np.mean(levels))
+    if level != mean:
+        return level > mean
+    return not goes[-1]
+
+
+def run_sequence_ahead(design: Any, evaluate: Callable[[ShotInput], Evaluation],
+                       replicate: int, samples: Sequence[tuple[tuple[str, float], ...]],
+                       executor: Executor, g: float = STANDARD_GRAVITY,
+                       on_shot: Callable[[Shot], None] | None = None) -> list[Shot]:
+    """:func:`run_sequence` on the executor's k workers at once: each round evaluates the next
+    shot and the k - 1 shots that would follow it if every verdict went as :func:`guess_go`
+    says, and keeps the shots up to the first whose level the actual verdicts do not lead to
+    (its sample and level are then those of the one-by-one series, so its result is too).  The
+    same shots as :func:`run_sequence`, bit for bit, in fewer rounds; the guesses that fail
+    cost only idle workers' time."""
+    levels: list[float] = []
+    goes: list[bool] = []
+    shots: list[Shot] = []
+    while len(shots) < len(samples):
+        j = len(shots)
+        path_levels, path_goes, items = list(levels), list(goes), []
+        for k in range(min(executor.workers, len(samples) - j)):
+            x = design.next_level(path_levels, path_goes)
+            items.append(ShotInput(x, samples[j + k]))
+            path_goes.append(guess_go(path_levels, path_goes, x))
+            path_levels.append(x)
+        for given, outcome in zip(items, list(executor.outcomes(evaluate, items)), strict=True):
+            if given.level != design.next_level(levels, goes):
+                break  # a guess failed: this shot is not the series' next one
+            shot = _shot(replicate, len(shots), given, outcome.value, outcome.error, g)
+            shots.append(shot)
+            if on_shot is not None:
+                on_shot(shot)
+            if shot.go is None:
+                return shots
+            levels.append(given.level)
+            goes.append(shot.go)
+    return shots
+
+
 @dataclass(frozen=True)
 class SequentialReplicate:
     """Picklable ``run(item)`` of one replicate for the executor: item = (replicate, samples)."""
@@ -243,9 +293,13 @@ def run_campaign(design: Any, evaluate: Callable[[ShotInput], Evaluation], scatt
             if progress is not None:
                 progress(1)
     elif replicates == 1 or executor.kind == "serial":
-        for r in range(replicates):  # shot by shot in this process: progress at every shot
-            out += run_sequence(design, evaluate, r, samples[r], g,
-                                on_shot=None if progress is None else lambda _s: progress(1))
+        on_shot = None if progress is None else lambda _s: progress(1)
+        for r in range(replicates):  # shot by shot from this process: progress at every shot
+            if executor.kind == "serial" or executor.workers == 1:
+                out += run_sequence(design, evaluate, r, samples[r], g, on_shot=on_shot)
+            else:
+                out += run_sequence_ahead(design, evaluate, r, samples[r], executor, g,
+                                          on_shot=on_shot)
     else:
         work = SequentialReplicate(design, evaluate, g)
         for got in executor.imap(work, list(enumerate(samples))):

@@ -69,6 +69,10 @@ NON_FINITE, CONTROL_FAILED, TOO_STIFF = 1, 2, 5
 #: a cell that needs more has a runaway material rate (at 50 m/s the crushed tablet asked for
 #: 3e11), and the run stops with a solver error instead of subcycling without end
 MAX_SUBSTEPS = 1000
+#: False as a run-time value (an array element): numba compiles a kernel apart for each literal
+#: argument, so a literal False here would compile the material's state terms, the point solve
+#: and the cell update a second time beside the points' own, non-literal, flags
+_FALSE = np.zeros(1, np.bool_)
 
 
 class TabletState(NamedTuple):
@@ -139,7 +143,7 @@ def new_tablet(y0: np.ndarray) -> TabletState:
 @njit(cache=True)
 def _terms(s: TabletSetup, y: np.ndarray, info: np.ndarray) -> None:
     if s.kind == PBX:
-        state_terms(y, False, s.K, info)
+        state_terms(y, _FALSE[0], s.K, info)
     else:
         elastic_state_terms(y, s.Ke, info)
 
@@ -168,7 +172,7 @@ def _solve(s: TabletSetup, y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.nd
            g_dot: np.ndarray, info: np.ndarray, ydot: np.ndarray) -> int:
     """The iterating mixed-control solve (exact for the elastic tablet); 0 when converged."""
     if s.kind == PBX:
-        return solve_point(y, D, a, b, g_dot, g_dot, -1.0, False, s.K, info, ydot)[0]
+        return solve_point(y, D, a, b, g_dot, g_dot, -1.0, _FALSE[0], s.K, info, ydot)[0]
     return elastic_solve(y, D, a, b, g_dot, s.Ke, info, ydot)
 
 
@@ -280,7 +284,7 @@ def _advance(s: TabletSetup, y: np.ndarray, sigma: np.ndarray, eps: np.ndarray,
     work, status = _advance_branch(s, y, sigma, eps, D, eps_zz, dt, pressing, one_pass, terms,
                                    prior, y1, s1, D1, info1, terms1, diss)
     if status == 0 and _contradicted(s, pressing, y1[S_STRAIN]):
-        work, status = _advance_branch(s, y, sigma, eps, D, eps_zz, dt, not pressing, False,
+        work, status = _advance_branch(s, y, sigma, eps, D, eps_zz, dt, not pressing, _FALSE[0],
                                        terms, prior, y1, s1, D1, info1, terms1, diss)
     return work, status
 
@@ -330,7 +334,7 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
             diss[i] = 0.0
             for j in range(k):
                 target = start + (j + 1) / k * (eps_zz[i] - start)
-                w_i, status = _advance(s, y, sig, eps, Dc, target, dt / k, False, t.terms[i],
+                w_i, status = _advance(s, y, sig, eps, Dc, target, dt / k, _FALSE[0], t.terms[i],
                                        t.info[i], y1[i], s1[i], D1[i], info1[i], terms1[i], d_i)
                 if status:
                     t.err[0], t.err[1], t.err[2] = CONTROL_FAILED, i, time

@@ -417,7 +417,9 @@ def forcing_source(kind: int, mesh: FVMesh, props: HotspotProperties,
     """A Source of ``kind`` driven by ``forcing`` (its last channel the bulk heating rate
     [K/s]); ``fields`` set the kind's constants (face, layer, f_min, ...)."""
     base = no_source(mesh)._replace(
-        kind=kind, t=forcing.t, values=np.ascontiguousarray(forcing.values),
+        # the grid copied: a read-only one (a history column) would make numba compile the
+        # source kernels a second time
+        kind=kind, t=np.array(forcing.t, dtype=float), values=np.ascontiguousarray(forcing.values),
         slopes=np.ascontiguousarray(forcing.slopes), bulk=props.rho * props.c_v * mesh.volumes)
     return base._replace(**fields)
 

@@ -91,8 +91,12 @@ def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.n
     size = STATE_SIZE
     gi = np.empty(6)
     gdi = np.empty(6)
+    # each point's state copied out of CVODE's read-only vector: the point solve and the
+    # material kernels then see writable arrays only, as from the Jacobian and the column, and
+    # are compiled once instead of once more for read-only ones
+    yi = np.empty(size)
     for i in range(D.shape[0]):
-        yi = y[i * size:(i + 1) * size]
+        yi[:] = y[i * size:(i + 1) * size]
         _traction_targets(yi, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
         status, _, r, rel = solve_point(yi, D[i], A[i], B[i], gdi, gi, drift_time, burning[i],
                                         K, info[i], yp[i * size:(i + 1) * size])
@@ -194,9 +198,10 @@ class _BatchRHS:
     def evaluate(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, Info]:
         """Strain rates (n, 6), state rates (n, size) and derived quantities at (t, y)."""
         yp = np.empty(self.n * self.size)
-        row, status, res, rel = batch_rates(t, self._left(t), self.paths,
-                                            np.ascontiguousarray(y, dtype=float), yp,
-                                            *self._rate_args)
+        state = np.array(y, dtype=float)  # read-only, as CVODE passes it: one specialisation
+        state.setflags(write=False)
+        row, status, res, rel = self._cvode_rates(t, self._left(t), self.paths, state, yp,
+                                                  *self._rate_args)
         if row >= 0:
             self._raise(t, row, status, res, rel)
         return self.D.copy(), yp.reshape(self.n, self.size), Info(self.info.copy())
