@@ -7,16 +7,15 @@ parallel (k = 2: trisection) and keeps the sub-interval where the verdict first 
 "ignited" from below, so the bracket shrinks (k + 1)-fold per round in the time of one
 evaluation.  The result depends only on the verdicts, never on which worker finished first.
 
-The given ends are evaluated only when the search needs them.  The first round evaluates interior
-points only: when their verdicts differ, the bracket already lies between a non-igniting and an
-igniting velocity and neither end is ever run.  Otherwise the end the bracket still leans on is
-evaluated in the next round, beside k - 1 interior points, and the search stops with the bracket
-error if ``low`` ignites or ``high`` does not.  Under the monotone verdict that bisection assumes
-this gives the same errors as evaluating both ends first (one round later), and never more
-rounds.  When the first round brackets the threshold it gives the same final bracket in one
-round fewer (the shipped defaults: 10 evaluations in 5 rounds instead of 12 in 6); otherwise the
-second round cuts the bracket k-fold instead of (k + 1)-fold and ends in another bracket
-within the same tolerance.
+The given ends are evaluated only when no interior verdict stands in for them.  Every round
+evaluates interior points while the bracket is wider than ``tol``; once it is within ``tol``, an
+end it still leans on unevaluated is evaluated, and the search stops with the bracket error if
+``low`` ignites or ``high`` does not.  When the interior verdicts are of both kinds (the
+threshold lies inside the bracket, as it should) no end is ever run: the shipped defaults make
+10 evaluations in 5 rounds of two, 8 with one worker.  Under the monotone verdict that bisection
+assumes this gives the same final bracket and the same errors as evaluating both ends first; a
+bracket that does not hold is found only at the end of the search instead of in its second
+round (its bracket error then costs a whole search).
 """
 
 from __future__ import annotations
@@ -59,8 +58,8 @@ class Evaluation:
         Anything else the caller wants to keep with the evaluation (not compared).
     margin : float or None
         Ignition margin (``criteria.margin``): > 0 when ignited, <= 0 when not, continuous on
-        each side of the threshold; None when unknown (the search then bisects).  It places
-        the next velocities only; the verdicts decide the bracket.
+        each side of the threshold; None when unknown.  Reported, not used to place
+        velocities (docs/validation.md, "The margin and where the search evaluates").
     """
 
     velocity_m_s: float
@@ -164,8 +163,7 @@ def planned_evaluations(low: float, high: float, tol: float, workers: int = 1) -
     The count repeats the search's own interval arithmetic (no logarithm rounding): rounds of
     ``workers`` interior points until the bracket is within ``tol``, then the one end that no
     interior verdict stood in for (every interior point ignited, or none did).  A search whose
-    interior verdicts bracket the threshold makes one evaluation fewer; one placed by the
-    margin (:class:`Placement`) may make more or fewer.
+    interior verdicts bracket the threshold makes one evaluation fewer.
 
     Parameters
     ----------
@@ -197,67 +195,6 @@ def _remaining_evaluations(width: float, tol: float, workers: int, unevaluated_e
         width /= workers + 1
         unevaluated_ends = min(unevaluated_ends, 1)  # a round's verdicts stand in for one end
     return count + unevaluated_ends
-
-
-class Placement:
-    """Where the interior velocities of a round go (module docstring, "Guided by the margin").
-
-    Without a margin at both bracket ends, or after a round that did not halve the bracket, the
-    n interior points split the bracket evenly (bisection, trisection).  Otherwise they centre
-    on the threshold estimate of the Illinois variant of regula falsi: the zero of the straight
-    line through the two ends' margins, the margin of an end that survived two rounds in a row
-    halved each further round (so that a one-sided approach still closes in); n > 1 points are
-    spread around the estimate at ``spread`` times the even spacing, a spread divided by n + 1
-    after every round whose threshold lay between the outermost of them (the estimate held) and
-    reset to one otherwise.  Every point keeps at least ``tol / 2`` and a tenth of the even
-    spacing from both ends, so each round shrinks the bracket.  Deterministic: the state
-    depends only on the verdicts and margins, not on which worker finished first.
-    """
-
-    def __init__(self) -> None:
-        self.spread = 1.0
-        self.kept: str | None = None  # which end survived the last round: "low" or "high"
-        self.scale = {"low": 1.0, "high": 1.0}
-        self.guided = False  # the last round was placed by the estimate
-        self.last: tuple[float, float] | None = None  # the last round's outermost points
-
-    def interior(self, low: float, high: float, n: int, ev_low: Evaluation | None,
-                 ev_high: Evaluation | None, tol: float, width_before: float | None
-                 ) -> list[float]:
-        """The n interior velocities of the next round in the bracket (low, high) [m/s]."""
-        width = high - low
-        even = [low + i * width / (n + 1) for i in range(1, n + 1)]
-        margins = (None if ev_low is None else ev_low.margin,
-                   None if ev_high is None else ev_high.margin)
-        stalled = width_before is not None and width > 0.5 * width_before
-        self.guided = False
-        if n < 1 or None in margins or stalled or not margins[0] <= 0.0 < margins[1]:
-            self.spread = 1.0
-            return even
-        m_lo = margins[0] * self.scale["low"]
-        m_hi = margins[1] * self.scale["high"]
-        estimate = low + width * (-m_lo) / (m_hi - m_lo)
-        gap = self.spread * width / (n + 1)
-        guard = max(0.5 * tol, 0.1 * width / (n + 1))
-        points = [estimate + (i - 0.5 * (n - 1)) * gap for i in range(n)]
-        if points[-1] - points[0] > width - 2.0 * guard:  # no room to spread: even
-            return even
-        shift = max(low + guard - points[0], 0.0) - max(points[-1] - (high - guard), 0.0)
-        self.guided = True
-        self.last = (points[0] + shift, points[-1] + shift)
-        return [p + shift for p in points]
-
-    def update(self, low: float, high: float, kept: str | None) -> None:
-        """Record the outcome of a round: the new bracket and which old end it kept (None:
-        neither, the threshold lay between two interior points)."""
-        if self.guided and self.last is not None:
-            held = self.last[0] - 1e-12 <= low and high <= self.last[1] + 1e-12
-            self.spread = self.spread / 4.0 if held else 1.0
-        if kept is not None and kept == self.kept:
-            self.scale[kept] *= 0.5
-        else:
-            self.scale = {"low": 1.0, "high": 1.0}
-        self.kept = kept
 
 
 #: the finest bracket width a search accepts [m/s]: far below the spread of any drop-weight
@@ -363,16 +300,14 @@ def critical_velocity(
     # the bracket's ends: their evaluations, None for a given end not evaluated yet
     ev_low: Evaluation | None = None
     ev_high: Evaluation | None = None
-    placement = Placement()
-    width_before: float | None = None
     try:
         with (open_executor(None, workers) if executor is None
               else nullcontext(executor)) as runner:
             while high - low > tol or ev_low is None or ev_high is None:
                 unknown = [v for v, ev in ((low, ev_low), (high, ev_high)) if ev is None]
                 n_ends, n_in = _round_plan(high - low, tol, workers, len(unknown))
-                interior = placement.interior(low, high, n_in, ev_low, ev_high, tol,
-                                              width_before)
+                step = (high - low) / (n_in + 1)
+                interior = [low + i * step for i in range(1, n_in + 1)]
                 results = run(unknown[:n_ends] + interior)
                 for ev in results[:n_ends]:
                     if ev.velocity_m_s == low:
@@ -387,9 +322,6 @@ def critical_velocity(
                 row = [ev_low, *results[n_ends:], ev_high]
                 at = [low, *interior, high]
                 j = next(i for i in range(1, len(row)) if row[i] is None or row[i].ignited)
-                width_before = high - low
-                placement.update(at[j - 1], at[j], "low" if j == 1 else
-                                 "high" if j == len(row) - 1 else None)
                 ev_low, ev_high, low, high = row[j - 1], row[j], at[j - 1], at[j]
                 bar.total = bar.done + _remaining_evaluations(
                     high - low, tol, workers, (ev_low is None) + (ev_high is None))

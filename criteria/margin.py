@@ -1,6 +1,6 @@
 """Ignition margin of a drop-weight evaluation: how far its hot spots got toward their critical
-event, one continuous number whose sign is the verdict (docs/validation.md, "How the search
-places its velocities").
+event, one continuous number whose sign is the verdict (docs/validation.md, "The margin and
+where the search evaluates").
 
 Per monitored point and integrated hot-spot site (crack, void, wall):
 
@@ -16,9 +16,9 @@ the largest site margin of the non-critical sites when it does not (zero when ev
 critical but the verdict, asking for a pressure jump too, is still no ignition: no information
 beyond the verdict).  Both branches grow with the impact velocity as long as the hot spots heat
 more and earlier; they are continuous on each side of the threshold and jump across it (a hot
-spot that runs away overshoots its critical temperature by hundreds of kelvin), which the search
-allows for (``criteria.critical_velocity``).  The margin only places velocities: the verdicts
-alone decide the bracket.
+spot that runs away overshoots the one that quenches by hundreds of kelvin), so near the
+threshold the margin tells no more than the verdict: it is reported with every evaluation
+(evaluations.csv, summary.json), not used to place the search's velocities.
 """
 
 from __future__ import annotations

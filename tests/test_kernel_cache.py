@@ -209,3 +209,25 @@ def test_an_unwritable_cache_compiles_into_a_temporary_directory(tmp_path):
     assert not str(fallback).startswith(str(blocker))
     assert not fallback.exists()  # the temporary cache went with its process
     assert float(done.stdout.split()[0]) == float(_run(str(tmp_path / "ok")).stdout.split()[0])
+
+
+def test_the_cache_command_shows_and_clears_only_kernel_directories(tmp_path):
+    now = time.time()
+    _version(tmp_path, "old", now - 3600.0)
+    (tmp_path / "notes.txt").write_text("a user's file")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
+
+    def cache(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "cli", "cache", *args], capture_output=True,
+                              text=True, env=env, cwd=ROOT, timeout=300)
+
+    info = cache("--info")
+    assert info.returncode == 0 and info.stderr == ""
+    lines = info.stdout.splitlines()
+    assert lines[0].startswith(f"kernel cache {tmp_path}: 2 source version(s)")
+    assert any("kernels-old" in line and "other source" in line for line in lines)
+    assert any("this source" in line for line in lines)
+    cleared = cache("--clear")
+    assert cleared.returncode == 0
+    assert cleared.stdout.startswith("removed 2 kernel cache directories")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
