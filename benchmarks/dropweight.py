@@ -11,10 +11,11 @@ What is measured (wall time, ``time.perf_counter``):
    cell count, and the growth exponent between consecutive counts, log(cost ratio) /
    log(cells ratio) (1 is linear).  The baseline runs at ``--baseline-cells`` only (default
    20,40,80: at 160 cells one numpy evaluation takes minutes).
-3. **Compile time** of the new code (numba kernels cached on disk, ``pbxmat/kernel_cache.py``):
-   a fresh process with ``NUMBA_CACHE_DIR`` on an empty temporary directory (import, first
-   evaluation = compile + run, second evaluation), then a second fresh process on the same, now
-   warm, cache (import, first evaluation = cache load + run).  The import row times the modules
+3. **Compile time** (numba kernels cached on disk, ``pbxmat/kernel_cache.py``), each
+   environment ``--repeat`` times, alternating: a fresh process with ``NUMBA_CACHE_DIR`` on an
+   empty temporary directory (import, first evaluation = compile + run, second evaluation),
+   then a second fresh process on the same, now warm, cache (import, first evaluation = cache
+   load + run).  The import row times the modules
    an evaluation needs (``criteria.dropweight``, ``pbxmat.dropweight.run``,
    ``pbxmat.point.driver``, ``pbxmat.parameters``).
 
@@ -23,7 +24,7 @@ long-lived worker processes (the new one under this interpreter, the baseline un
 ``--baseline-python``) from a neutral directory.  After one excluded first call in each worker
 (compilation or cache load; reported separately), the repetitions alternate new, baseline, new,
 baseline ... so that the drift of a shared machine hits both alike; the tables give the median
-of ``--repeat`` repetitions.  The new workers use the cache the compile measurement warmed.
+of ``--repeat`` repetitions.  The timing workers use each environment's usual cache.
 
 Each environment runs on its own shipped parameters (``--params FILE`` gives the new code
 another file, e.g. data/pbx_hmx95_literature.toml, the set before the calibration of issue 13);
@@ -61,11 +62,11 @@ from environments import (
 )
 
 REFERENCE_CELLS = 40
-BUDGET_S = 1.0  # issue 14 item 4: one evaluation at 4.5 m/s, 40 cells, 300 us [s]
+BUDGET_S = 0.5  # one evaluation at 4.5 m/s, 40 cells, 300 us, on 2 cores [s]
 PARTS = [("column", "column"), ("histories", "point histories (extraction)"),
          ("mechanics", "point mechanics A-G (driver)"), ("hotspots", "hot spots"),
          ("verdict", "verdict"), ("rest", "rest (summary, bookkeeping)"),
-         ("total", "one evaluation")]
+         ("total", "one evaluation"), ("total_cpu", "one evaluation, CPU time of the process")]
 
 
 def cell_counts(text: str) -> list[int]:
@@ -141,31 +142,55 @@ def scaling_table(samples: dict[str, dict[int, list[dict]]], cells: list[int]) -
     return table
 
 
-def compile_table(new: Environment, velocity: float, duration_s: float,
-                  cache: str) -> pd.DataFrame:
-    """Cold then warm numba cache in fresh processes (see the module docstring, item 3)."""
-    env = new.with_env(NUMBA_CACHE_DIR=cache)
-    print(f"compile time: cold cache in {cache} ...", flush=True)
+def _compile_once(env: Environment, velocity: float, duration_s: float,
+                  cache: str) -> dict[str, float]:
+    """One cold then one warm fresh process of ``env`` on the empty cache directory ``cache``."""
+    env = env.with_env(NUMBA_CACHE_DIR=cache)
     with Worker(env) as cold:
-        first = cold.evaluate(velocity, REFERENCE_CELLS, duration_s)["total"]
-        second = cold.evaluate(velocity, REFERENCE_CELLS, duration_s)["total"]
-        cold_start, cold_import = cold.startup_s, cold.import_s
-    print("compile time: warm cache ...", flush=True)
+        first = cold.evaluate(velocity, REFERENCE_CELLS, duration_s)
+        second = cold.evaluate(velocity, REFERENCE_CELLS, duration_s)
+        out = {"start_cold": cold.startup_s, "import_cold": cold.import_s,
+               "first": first["total"], "second": second["total"],
+               "compile_cpu": first["total_cpu"] - second["total_cpu"]}
     with Worker(env) as warm:
-        warm_first = warm.evaluate(velocity, REFERENCE_CELLS, duration_s)["total"]
-        warm_start, warm_import = warm.startup_s, warm.import_s
-    rows = [
-        ("process start to ready (interpreter, imports), cold cache", cold_start),
-        ("import of the evaluation's modules, cold cache", cold_import),
-        ("first evaluation, cold cache (compile + run)", first),
-        ("second evaluation in that process", second),
-        ("process start to ready, warm cache", warm_start),
-        ("import of the evaluation's modules, warm cache", warm_import),
-        ("first evaluation, warm cache (cache load + run)", warm_first),
-        ("compile: cold first - second evaluation", first - second),
-        ("cache load: warm first - second evaluation", warm_first - second),
+        out["warm_first"] = warm.evaluate(velocity, REFERENCE_CELLS, duration_s)["total"]
+        out["start_warm"], out["import_warm"] = warm.startup_s, warm.import_s
+    out["compile"] = out["first"] - out["second"]
+    out["load"] = out["warm_first"] - out["second"]
+    return out
+
+
+def compile_table(envs: dict[str, Environment], velocity: float, duration_s: float,
+                  repeat: int) -> pd.DataFrame:
+    """Cold then warm numba cache in fresh processes (see the module docstring, item 3), each
+    environment ``repeat`` times, alternating; medians."""
+    runs: dict[str, list[dict[str, float]]] = {name: [] for name in envs}
+    for r in range(repeat):
+        for name, env in envs.items():
+            with tempfile.TemporaryDirectory(prefix="pbxmat-numba-cold-") as cache:
+                print(f"compile time: {name}, cold cache, repetition {r + 1}/{repeat} ...",
+                      flush=True)
+                runs[name].append(_compile_once(env, velocity, duration_s, cache))
+                print(f"  {name}: compile {runs[name][-1]['compile']:.1f} s", flush=True)
+    labels = [
+        ("start_cold", "process start to ready (interpreter, imports), cold cache"),
+        ("import_cold", "import of the evaluation's modules, cold cache"),
+        ("first", "first evaluation, cold cache (compile + run)"),
+        ("second", "second evaluation in that process"),
+        ("start_warm", "process start to ready, warm cache"),
+        ("import_warm", "import of the evaluation's modules, warm cache"),
+        ("warm_first", "first evaluation, warm cache (cache load + run)"),
+        ("compile", "compile: cold first - second evaluation"),
+        ("compile_cpu", "compile, CPU time of the process: cold first - second evaluation"),
+        ("load", "cache load: warm first - second evaluation"),
     ]
-    return pd.DataFrame(rows, columns=["new code, fresh processes", "wall [s]"])
+    rows = []
+    for key, label in labels:
+        values = {name: median([run[key] for run in runs[name]]) for name in envs}
+        rows.append((label, values["new"], values.get("baseline", math.nan),
+                     ratio(values.get("baseline", math.nan), values["new"])))
+    return pd.DataFrame(rows, columns=["fresh processes, median", "new wall [s]",
+                                       "baseline wall [s]", "ratio baseline/new"])
 
 
 def main() -> None:
@@ -201,18 +226,17 @@ def main() -> None:
         wanted["baseline"] = sorted({*cell_counts(args.baseline_cells), REFERENCE_CELLS})
 
     tables = {}
-    with tempfile.TemporaryDirectory(prefix="pbxmat-numba-cold-") as cache:
-        if not args.skip_compile:
-            tables["compile"] = compile_table(new, args.velocity, args.duration, cache)
-            new = new.with_env(NUMBA_CACHE_DIR=cache)
-        workers = {"new": Worker(new)}
-        if base is not None:
-            workers["baseline"] = Worker(base)
-        try:
-            samples = measure(workers, wanted, args.velocity, args.duration, args.repeat)
-        finally:
-            for worker in workers.values():
-                worker.close()
+    if not args.skip_compile:
+        envs = {"new": new} if base is None else {"new": new, "baseline": base}
+        tables["compile"] = compile_table(envs, args.velocity, args.duration, args.repeat)
+    workers = {"new": Worker(new)}
+    if base is not None:
+        workers["baseline"] = Worker(base)
+    try:
+        samples = measure(workers, wanted, args.velocity, args.duration, args.repeat)
+    finally:
+        for worker in workers.values():
+            worker.close()
     imports = {name: worker.import_s for name, worker in workers.items()}
     tables["evaluation"] = breakdown_table(samples, imports)
     tables["scaling"] = scaling_table(samples, cells)
@@ -224,7 +248,7 @@ def main() -> None:
         run = runs[REFERENCE_CELLS][0]
         print(f"{name}: {run['outcome']}; {run['column_steps']} column steps, "
               f"{run['hotspot_solves']} hot-spot solves")
-    total = tables["evaluation"]["new wall [s]"].iloc[len(PARTS) - 1]
+    total = tables["evaluation"]["new wall [s]"].iloc[len(PARTS) - 2]  # "one evaluation"
     print(f"budget: {total:.2f} s against {BUDGET_S:g} s "
           f"({'met' if total < BUDGET_S else 'NOT met'})")
     print_table(tables["scaling"], f"Scaling with the cells at {args.velocity:g} m/s "

@@ -14,7 +14,9 @@ module-level functions the evaluation calls:
   spots), of which ``hotspots`` is ``pbxmat.point.driver.solve_point_hotspots``;
   ``mechanics = points - hotspots`` (the point integration, its history tables, any burn run);
 - ``verdict``: ``criteria.dropweight.evaluation_of_run``;
-- ``total``: the whole call; ``rest = total - column - histories - points - verdict``.
+- ``total``: the whole call; ``rest = total - column - histories - points - verdict``;
+  ``total_cpu``: the CPU time of this process over the call (``time.process_time``: what a
+  machine shared with other jobs disturbs least).
 
 Usage: ``python evaluation_worker.py [PARAMETER_FILE]`` (default: the environment's shipped
 parameters).  Protocol: the worker imports pbxmat, then answers one JSON line per request line
@@ -98,9 +100,10 @@ def main() -> None:
         evaluator = criteria.dropweight.DropWeightEvaluator.from_parameters(
             params, cells=int(request["cells"]), duration_s=float(request["duration_s"]))
         watch.reset()
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         evaluation = evaluator(float(request["velocity"]))
         total = time.perf_counter() - start
+        total_cpu = time.process_time() - cpu
         missing = {"column", "histories", "points", "hotspots", "verdict"} - set(watch.calls)
         if missing:  # the evaluation no longer goes through a wrapped function: no valid split
             raise RuntimeError(f"parts not called: {sorted(missing)} ({root})")
@@ -109,7 +112,8 @@ def main() -> None:
         parts["rest"] = total - sum(parts[p] for p in ("column", "histories", "points",
                                                        "verdict"))
         answers.write(json.dumps({
-            "total": total, **parts, "column_steps": int(watch.last["column"].steps),
+            "total": total, "total_cpu": total_cpu, **parts,
+            "column_steps": int(watch.last["column"].steps),
             "hotspot_solves": watch.calls["hotspots"], "outcome": evaluation.describe()}) + "\n")
 
 

@@ -62,8 +62,8 @@ def site_margin(params: Parameters, peak_T_K: float, critical_time_s: float | No
 def point_margins(params: Parameters, result: Any) -> dict[str, float]:
     """The site margins of one monitored point's driver result, by site (the sites that were
     integrated; a site without a localised source stays at the bulk temperature and has
-    none)."""
-    hs = result.hotspots
+    none); empty for a result without hot-spot solves."""
+    hs = getattr(result, "hotspots", None)
     if hs is None:
         return {}
     end = float(result.history["time [s]"].iloc[-1])

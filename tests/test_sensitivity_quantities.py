@@ -98,8 +98,9 @@ def test_critical_velocity_per_sample_is_a_full_search_and_a_missed_bracket_is_r
     got = q(PARAMS.with_values({"crack.mu_s": 0.3}))  # v_c = 4.2 m/s
     assert abs(got.value - 4.2) <= 0.005 and got.detail["mechanism"] == "wall"
     assert got.detail["bracket_low [m/s]"] < 4.2 <= got.detail["bracket_high [m/s]"]
-    searches = math.ceil(math.log2(11.0 / 0.01)) + 1  # the midpoints and one end
-    assert got.detail["evaluations"] == searches == 12
+    # the midpoints alone: their verdicts stand in for both ends
+    searches = math.ceil(math.log2(11.0 / 0.01))
+    assert got.detail["evaluations"] == searches == 11
     missed = q(PARAMS.with_values({"crack.mu_s": 2.0}))  # v_c = 11 m/s > high = 10.5
     low = parse_quantity("critical-velocity", high=10.5)(PARAMS.with_values({"crack.mu_s": 2.0}))
     assert missed.status == OK and low.status == OUTSIDE_BRACKET and low.value is None
@@ -125,7 +126,7 @@ def test_morris_on_the_critical_velocity_recovers_its_slope_within_the_search_to
     delta = 4 / (2 * 3)  # the grid jump of 4 levels, as a share of the range
     assert abs(mu_star["crack.mu_s"] - 4.0 * 0.3) <= 0.01 / delta
     assert mu_star["friction.mu_wall"] <= 0.01 / delta
-    assert r.model_evaluations == 12 * len(plan.X)
+    assert r.model_evaluations == 11 * len(plan.X)
 
 
 @pytest.mark.parametrize("text, extra, match", [
