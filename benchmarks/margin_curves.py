@@ -23,6 +23,7 @@ import argparse
 import functools
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -58,13 +59,27 @@ def _row(evaluator: DropWeightEvaluator, velocity: float) -> dict:
             "first_ignition_point": e.first_ignition_point, "mechanism": e.mechanism}
 
 
+def _rows(ex: Any, evaluator: DropWeightEvaluator, velocities: list[float],
+          name: str) -> list[dict]:
+    """The rows of the velocities whose evaluation ran; a solver failure is printed and left
+    out (the column fails at the top of some sets' range)."""
+    rows = []
+    for v, outcome in zip(velocities, ex.outcomes(functools.partial(_row, evaluator),
+                                                  velocities), strict=True):
+        if outcome.ok:
+            rows.append(outcome.value)
+        else:
+            print(f"{name}: {v:g} m/s left out: {outcome.error}", flush=True)
+    return rows
+
+
 def curve(name: str, low: float, high: float, step: float, fine: float,
           workers: int) -> pd.DataFrame:
     params = SETS[name]()
     evaluator = DropWeightEvaluator.from_parameters(params, cells=40, duration_s=300e-6)
     grid = [float(v) for v in np.round(np.arange(low, high + 0.5 * step, step), 6)]
     with open_executor(None, workers, prepare=functools.partial(load_kernels, params)) as ex:
-        rows = ex.map(functools.partial(_row, evaluator), grid)
+        rows = _rows(ex, evaluator, grid, name)
         lit = [r["velocity_m_s"] for r in rows if r["ignited"]]
         unlit = [r["velocity_m_s"] for r in rows if not r["ignited"]]
         if lit and unlit:
@@ -72,7 +87,7 @@ def curve(name: str, low: float, high: float, step: float, fine: float,
             below = max([v for v in unlit if v < first], default=first - step)
             extra = [float(v) for v in np.round(np.arange(below + fine, first, fine), 6)
                      if below < v < first]
-            rows += ex.map(functools.partial(_row, evaluator), extra)
+            rows += _rows(ex, evaluator, extra, name)
     return pd.DataFrame(rows).sort_values("velocity_m_s", ignore_index=True)
 
 
