@@ -179,6 +179,20 @@ def guess_go(levels: Sequence[float], goes: Sequence[bool], level: float) -> boo
     return not goes[-1]
 
 
+def guessed_levels(design: Any, levels: Sequence[float], goes: Sequence[bool],
+                   n: int) -> list[float]:
+    """The levels of a sequential design's next ``n`` shots after the shots (levels, goes)
+    so far, if every one of them answers as :func:`guess_go` says (the first is the design's
+    next level whatever the answers)."""
+    path_levels, path_goes, out = list(levels), list(goes), []
+    for _ in range(n):
+        x = design.next_level(path_levels, path_goes)
+        out.append(x)
+        path_goes.append(guess_go(path_levels, path_goes, x))
+        path_levels.append(x)
+    return out
+
+
 def run_sequence_ahead(design: Any, evaluate: Callable[[ShotInput], Evaluation],
                        replicate: int, samples: Sequence[tuple[tuple[str, float], ...]],
                        executor: Executor, g: float = STANDARD_GRAVITY,
@@ -194,12 +208,8 @@ def run_sequence_ahead(design: Any, evaluate: Callable[[ShotInput], Evaluation],
     shots: list[Shot] = []
     while len(shots) < len(samples):
         j = len(shots)
-        path_levels, path_goes, items = list(levels), list(goes), []
-        for k in range(min(executor.workers, len(samples) - j)):
-            x = design.next_level(path_levels, path_goes)
-            items.append(ShotInput(x, samples[j + k]))
-            path_goes.append(guess_go(path_levels, path_goes, x))
-            path_levels.append(x)
+        ahead = guessed_levels(design, levels, goes, min(executor.workers, len(samples) - j))
+        items = [ShotInput(x, samples[j + k]) for k, x in enumerate(ahead)]
         for given, outcome in zip(items, list(executor.outcomes(evaluate, items)), strict=True):
             if given.level != design.next_level(levels, goes):
                 break  # a guess failed: this shot is not the series' next one
