@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from criteria.critical_velocity import Evaluation, critical_velocity
+from pbxmat.errors import InputError
 
 CURVES = Path(__file__).parent / "data" / "margin_curves"
 RECORDED = sorted(CURVES.glob("*.csv"))
@@ -71,17 +72,44 @@ def test_recorded_margins_have_the_sign_of_the_verdict(path):
     assert ((t["margin"] > 0) == t["ignited"]).all()
 
 
+def _outcome(curve: Curve, workers: int):
+    """The search's result, or the one line of its bracket error."""
+    try:
+        return _search(curve, workers)
+    except InputError as exc:
+        return str(exc)
+
+
 @pytest.mark.parametrize("workers", [1, 2, 4])
 @pytest.mark.parametrize("path", RECORDED, ids=lambda p: p.stem)
 def test_the_search_on_a_recorded_curve_agrees_with_bisection(path, workers):
+    """The same bracket as plain bisection to within tol on a monotone curve.  On the high
+    corner of calibrated_top4.toml, which ignites at 1 m/s inside a mixed band (0.77-1.75
+    m/s), bisection ends with the bracket error; a search whose interior verdicts straddle
+    another transition of the band first ends there, on a verified bracket (docs/validation.md,
+    "Commands")."""
     curve = Curve.read(path)
-    guided, plain = _search(curve, workers), _search(curve.without_margins(), 1)
-    _verified(guided)
+    found, plain = _outcome(curve, workers), _outcome(curve.without_margins(), 1)
+    if isinstance(plain, str):
+        assert plain.startswith("low = 1 m/s ignites")
+        if not isinstance(found, str):
+            _verified(found)
+            assert any(found.low_m_s < x < found.high_m_s for x in curve.thresholds())
+        else:
+            assert found == plain
+        return
+    _verified(found)
     _verified(plain)
     if len(curve.thresholds()) == 1:  # monotone: both brackets hold the one threshold
-        assert guided.low_m_s < curve.thresholds()[0] < guided.high_m_s
-        assert abs(guided.low_m_s - plain.low_m_s) <= TOL
-    assert _search(curve, workers) == guided  # deterministic
+        assert found.low_m_s < curve.thresholds()[0] < found.high_m_s
+        assert abs(found.low_m_s - plain.low_m_s) <= TOL
+    assert _search(curve, workers) == found  # deterministic
+
+
+def test_the_recorded_sets_cover_a_monotone_threshold_and_a_mixed_band():
+    kinds = {p.stem: len(Curve.read(p).thresholds()) for p in RECORDED}
+    assert kinds["shipped"] == kinds["literature"] == kinds["top4_low"] == 1
+    assert kinds["top4_high"] > 1
 
 
 def _synthetic(kind: str) -> Curve:
