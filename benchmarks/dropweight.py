@@ -171,7 +171,8 @@ def compile_table(envs: dict[str, Environment], velocity: float, duration_s: flo
                 print(f"compile time: {name}, cold cache, repetition {r + 1}/{repeat} ...",
                       flush=True)
                 runs[name].append(_compile_once(env, velocity, duration_s, cache))
-                print(f"  {name}: compile {runs[name][-1]['compile']:.1f} s", flush=True)
+                print(f"  {name}: compile {runs[name][-1]['compile']:.1f} s wall, "
+                      f"{runs[name][-1]['compile_cpu']:.1f} s CPU", flush=True)
     labels = [
         ("start_cold", "process start to ready (interpreter, imports), cold cache"),
         ("import_cold", "import of the evaluation's modules, cold cache"),
