@@ -34,6 +34,7 @@ from numba import njit
 
 from pbxmat.errors import InputError, SolverError
 from pbxmat.kernel_cache import cvode_state, specialised
+from pbxmat.kernel_status import OK
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
 from pbxmat.material.state import INFO_SIZE, S_C, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
@@ -56,12 +57,17 @@ class MechanicsSolution:
     t : (n_out,) [s]; y : (n_points, n_out, size); D : (n_points, n_out, 6) strain rate [1/s]
     stats : nfev (right-hand-side calls), njev (Jacobian evaluations, CVODE only), steps
     (explicit only), wall_time_s, method, rtol / dt
+    t_steps, y_steps : with ``integrate(record_steps=True)`` and CVODE, the times (n_steps,)
+    [s] and states (n_points, n_steps, size) at the end of every internal step, and at every
+    stop and output; else None
     """
 
     t: np.ndarray
     y: np.ndarray
     D: np.ndarray
     stats: dict = field(default_factory=dict)
+    t_steps: np.ndarray | None = None
+    y_steps: np.ndarray | None = None
 
 
 @njit(cache=True)
@@ -81,12 +87,12 @@ def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction:
 def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.ndarray,
                 A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                 burning: np.ndarray, K: MaterialConstants, D: np.ndarray, info: np.ndarray,
-                g: np.ndarray, g_dot: np.ndarray) -> tuple[int, int, float, float]:
+                g: np.ndarray, g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
     """Right-hand side yp at time t [s] of n points (flat vectors of n * STATE_SIZE) on their
     paths (``imposed_values`` with ``left``, into the scratch g, g_dot (n, 6)): each point's
     control solved from its last strain rate D (n, 6), updated in place; ``info``
     (n, INFO_SIZE) gets the points' derived quantities.  Returns the first failed point (or
-    -1) and its status, as ``pbxmat.point.control.solve_rows``."""
+    -1), its status and component, as ``pbxmat.point.control.solve_rows``."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     gi = np.empty(6)
@@ -98,11 +104,11 @@ def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.n
     for i in range(D.shape[0]):
         yi[:] = y[i * size:(i + 1) * size]
         _traction_targets(yi, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
-        status, _, r, rel = solve_point(yi, D[i], A[i], B[i], gdi, gi, drift_time, burning[i],
-                                        K, info[i], yp[i * size:(i + 1) * size])
+        status, comp, _, r, rel = solve_point(yi, D[i], A[i], B[i], gdi, gi, drift_time,
+                                              burning[i], K, info[i], yp[i * size:(i + 1) * size])
         if status:
-            return i, status, r, rel
-    return -1, 0, 0.0, 0.0
+            return i, status, comp, r, rel
+    return -1, OK, 0, 0.0, 0.0
 
 
 @njit(cache=True)
@@ -110,7 +116,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                    A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                    burning: np.ndarray, K: MaterialConstants, D: np.ndarray,
                    typical: np.ndarray, increment: float, g: np.ndarray,
-                   g_dot: np.ndarray) -> tuple[int, int, float, float]:
+                   g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
     """Block-diagonal difference-quotient Jacobian JJ[i, j] = dyp_i / dy_j of ``batch_rates``.
 
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
@@ -136,15 +142,15 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                 yj[j] = yi[j] + h
             _traction_targets(yj, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
             Dj[:] = D[i]
-            status, _, r, rel = solve_point(yj, Dj, A[i], B[i], gdi, gi, drift_time,
-                                            burning[i], K, info, F0 if j < 0 else F)
+            status, comp, _, r, rel = solve_point(yj, Dj, A[i], B[i], gdi, gi, drift_time,
+                                                  burning[i], K, info, F0 if j < 0 else F)
             if status:
-                return i, status, r, rel
+                return i, status, comp, r, rel
             if j >= 0:
                 yj[j] = yi[j]
                 for row in range(size):
                     JJ[i * size + row, i * size + j] = (F[row] - F0[row]) / h
-    return -1, 0, 0.0, 0.0
+    return -1, OK, 0, 0.0, 0.0
 
 
 class _BatchRHS:
@@ -189,8 +195,10 @@ class _BatchRHS:
                                            np.zeros((self.n * self.size,) * 2),
                                            *self._jacobian_args)
 
-    def _raise(self, t: float, row: int, status: int, res: float, rel: float) -> None:
-        raise_control_failure(row, status, res, rel, point=self.names[row], time_s=t)
+    def _raise(self, t: float, row: int, status: int, component: int, res: float,
+               rel: float) -> None:
+        raise_control_failure(row, status, component, res, rel, point=self.names[row],
+                              time_s=t)
 
     def _left(self, t: float) -> bool:
         return self.stop is not None and t >= self.stop
@@ -200,26 +208,26 @@ class _BatchRHS:
         yp = np.empty(self.n * self.size)
         state = np.array(y, dtype=float)  # read-only, as CVODE passes it: one specialisation
         state.setflags(write=False)
-        row, status, res, rel = self._cvode_rates(t, self._left(t), self.paths, state, yp,
-                                                  *self._rate_args)
+        row, status, comp, res, rel = self._cvode_rates(t, self._left(t), self.paths, state, yp,
+                                                        *self._rate_args)
         if row >= 0:
-            self._raise(t, row, status, res, rel)
+            self._raise(t, row, status, comp, res, rel)
         return self.D.copy(), yp.reshape(self.n, self.size), Info(self.info.copy())
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
         self.nfev += 1
-        row, status, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
-                                                  *self._rate_args)
+        row, status, comp, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
+                                                        *self._rate_args)
         if row >= 0:
-            self._raise(t, row, status, res, rel)
+            self._raise(t, row, status, comp, res, rel)
 
     def jacobian(self, t: float, y: np.ndarray, yp: np.ndarray, JJ: np.ndarray) -> None:
         """Block-diagonal difference-quotient Jacobian (CVODE jacfn; ``batch_jacobian``)."""
         self.njev += 1
-        row, status, res, rel = self._cvode_jacobian(t, self._left(t), self.paths, y, JJ,
-                                                     *self._jacobian_args)
+        row, status, comp, res, rel = self._cvode_jacobian(t, self._left(t), self.paths, y, JJ,
+                                                           *self._jacobian_args)
         if row >= 0:
-            self._raise(t, row, status, res, rel)
+            self._raise(t, row, status, comp, res, rel)
 
 
 def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str]) -> None:
@@ -239,11 +247,16 @@ def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str
 MAX_STRAIN = 2.0
 
 
-def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str]) -> None:
+def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str],
+                      f_c_slack: float) -> None:
+    """States outside their physical range raise a SolverError; f_c may undershoot 0 by the
+    integration's own absolute tolerance ``f_c_slack`` (a dense matrix at f_c = 0 carries
+    round-off of the corrector's linear solves, about 1e-21)."""
     view = model.layout.view
+    f_c = view(Y, "f_c")
     for var, bad in (("T_b", view(Y, "T_b") <= 0.0), ("c", view(Y, "c") <= 0.0),
                      ("rho", view(Y, "rho") <= 0.0),
-                     ("f_c", (view(Y, "f_c") < 0.0) | (view(Y, "f_c") >= 1.0))):
+                     ("f_c", (f_c < -f_c_slack) | (f_c >= 1.0))):
         if np.any(bad):
             i = int(np.nonzero(bad)[0][0])
             raise SolverError(f"{var} = {view(Y, var)[i]:.6g} left its physical range (the "
@@ -260,9 +273,10 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
 
 
 def _cvode_step(solver: sun.cvode.CVODE, t: float, tstop: float, model: MaterialModel,
-                names: list[str]) -> sun.cvode.CVODEResult:
-    """One CVODE call to t (not past tstop); a failure raises SolverError with where and why."""
-    res = solver.step(t, tstop=tstop)
+                names: list[str], onestep: bool = False) -> sun.cvode.CVODEResult:
+    """One CVODE call to t (not past tstop), or one internal step towards t (``onestep``); a
+    failure raises SolverError with where and why."""
+    res = solver.step(t, method="onestep" if onestep else "normal", tstop=tstop)
     if not res.success:
         _check_finite(np.asarray(res.y), float(res.t), model, names)
         raise SolverError(f"CVODE: {res.message}", time_s=float(res.t), point=", ".join(names))
@@ -274,7 +288,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
               method: str = "cvode", rtol: float = DEFAULT_RTOL, dt: float = DEFAULT_DT_EXPLICIT,
               drift_time: float = DEFAULT_DRIFT_TIME, y0: np.ndarray | None = None,
               burning: np.ndarray | None = None, names: list[str] | None = None,
-              max_num_steps: int = 20_000) -> MechanicsSolution:
+              max_num_steps: int = 20_000, record_steps: bool = False) -> MechanicsSolution:
     """Integrate the points along their paths and return the states at ``t_out``.
 
     Parameters
@@ -290,6 +304,10 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     y0 : (n_points, size) initial states (default: the unloaded state)
     burning : (n_points,) bool, the burn term of docs/model.md section 8 is on
     names : point names for error messages
+    max_num_steps : CVODE's step limit per call
+    record_steps : CVODE: also keep the state at the end of every internal step (the grid on
+        which the states' quadratures resolve the fastest change of their rates; the hot spots
+        are driven on it, docs/model.md section 7.1)
     """
     if method not in METHODS:
         raise InputError(f"method '{method}' is unknown (allowed: {', '.join(METHODS)})")
@@ -310,6 +328,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     breaks = np.unique(np.concatenate([p.breakpoints() for p in paths] + [np.empty(0)]))
     start = _time.perf_counter()
     stats: dict = {"method": method}
+    f_c_slack = float(model.absolute_tolerance(scale=rtol / DEFAULT_RTOL)[model.layout["f_c"]][0])
     if method == "cvode":
         atol = np.concatenate([model.absolute_tolerance(scale=rtol / DEFAULT_RTOL,
                                                         strain_rate=p.strain_rate_scale())
@@ -320,25 +339,41 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
             options.update(linsolver="band", lband=size - 1, uband=size - 1)
         solver = sun.cvode.CVODE(rhs, **options)
         solver.init_step(t_out[0], y_start.ravel())
-        # outputs are interpolated by CVODE (no forced stop); it stops only where a linear
-        # path's rate jumps and at the end of the paths.  Each span between such stops is
-        # integrated from a fresh start (no multistep history across the jump), its last step
-        # with the rate of the span (``rhs.stop``); an output within 1e-15 of a stop is the
-        # stop's state
+        # CVODE steps on its own towards the next stop and the outputs are interpolated (no
+        # forced stop); it stops only where a linear path's rate jumps and at the end of the
+        # paths.  Each span between such stops is integrated from a fresh start (no multistep
+        # history across the jump), its last step with the rate of the span (``rhs.stop``); an
+        # output within 1e-15 of a stop is the stop's state
         stops = np.append(breaks[(breaks > t_out[0]) & (breaks < t_out[-1])], t_out[-1])
         span = 0
         rhs.stop = float(stops[0])
-        for k, t in enumerate(t_out[1:], start=1):
-            while t - 1e-15 * abs(t) > stops[span]:
-                res = _cvode_step(solver, rhs.stop, rhs.stop, model, names)
+        t_now, k = float(t_out[0]), 1
+        steps_t, steps_y = [t_now], [y_start.ravel().copy()]
+        while k < t_out.size:
+            t = float(t_out[k])
+            if t - 1e-15 * abs(t) <= t_now:  # reached: CVODE's interpolation in the last step
+                res = _cvode_step(solver, min(t, t_now), rhs.stop, model, names)
+                Y = np.asarray(res.y).reshape(n, size)
+                _check_finite(Y, t, model, names)
+                _check_admissible(Y, t, model, names, f_c_slack)
+                out[:, k] = Y
+                k += 1
+                continue
+            if t_now >= rhs.stop:  # a stop: the next span starts afresh
                 span += 1
-                solver.init_step(float(res.t), np.array(res.y, dtype=float))
+                solver.init_step(t_now, np.array(steps_y[-1]))
                 rhs.stop = float(stops[span])
-            res = _cvode_step(solver, t, rhs.stop, model, names)
-            Y = np.asarray(res.y).reshape(n, size)
-            _check_finite(Y, t, model, names)
-            _check_admissible(Y, t, model, names)
-            out[:, k] = Y
+                continue
+            res = _cvode_step(solver, rhs.stop, rhs.stop, model, names, onestep=True)
+            t_now = float(res.t)
+            if record_steps:
+                steps_t.append(t_now)
+                steps_y.append(np.array(res.y, dtype=float))
+            else:
+                steps_y[-1] = np.array(res.y, dtype=float)
+        if record_steps:
+            t_steps = np.array(steps_t)
+            y_steps = np.stack(steps_y).reshape(t_steps.size, n, size).transpose(1, 0, 2)
         stats.update(nfev=rhs.nfev, njev=rhs.njev, rtol=rtol)
     else:
         y = y_start.ravel().copy()
@@ -359,7 +394,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
                 t = t + h if stop - t > h else stop
                 steps += 1
             _check_finite(y, t, model, names)
-            _check_admissible(y.reshape(n, size), t, model, names)
+            _check_admissible(y.reshape(n, size), t, model, names, f_c_slack)
             if k < t_out.size and np.isclose(stop, t_out[k], rtol=0.0, atol=1e-12 * dt + 1e-18):
                 out[:, k] = y.reshape(n, size)
                 k += 1
@@ -370,4 +405,6 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     for k, t in enumerate(t_out):
         D_out[:, k], _, _ = rhs.evaluate(t, out[:, k].ravel())
     stats["wall_time_s"] = _time.perf_counter() - start
+    if method == "cvode" and record_steps:
+        return MechanicsSolution(t_out, out, D_out, stats, t_steps, y_steps)
     return MechanicsSolution(t_out, out, D_out, stats)
