@@ -1,7 +1,10 @@
 """The critical-velocity search replayed on margin curves: recorded from the drop-weight model
 (tests/data/margin_curves, written by benchmarks/margin_curves.py) and synthetic ones with kinks,
 jumps and non-monotone bands.  Against plain bisection on the same curve: the same bracket to
-within tol, a verified bracket (one evaluated no-go, one evaluated go), the non-monotone report."""
+within tol, a verified bracket (one evaluated no-go, one evaluated go), the non-monotone report.
+The recorded curves are the model of commit 1b2f049 (before the v4 crack-face friction); they
+test the search, not the physics, and stay valid until benchmarks/margin_curves.py rewrites
+them."""
 
 from __future__ import annotations
 
