@@ -10,9 +10,11 @@ seed)``, so a seed fixes every sample, and the first n shots of a campaign are t
 shots.  Every shot is one task of a :class:`criteria.executor.Executor` (so a journal keeps each
 one as it finishes, :mod:`pbxmat.journal`): the grid sends every shot of every replicate at
 once; a sequential design (bruceton, neyer, langlie) places each replicate's next shot from its
-own shots so far, so its replicates advance in rounds, shot j of every replicate still running
-in one round.  Results come back in input order, so the campaign is the same whichever executor
-ran it.
+own shots so far, so its replicates advance in rounds, the next shot of every replicate still
+running in one round; workers left over in a round run ahead (:func:`run_series`: a replicate's
+next shot and the ones that would follow it on guessed verdicts, kept up to the first guess that
+fails: the same shots in fewer rounds).  Results come back in input order, so the campaign is
+the same whichever executor ran it.
 
 A shot whose evaluation fails in a solver is recorded with the solver's message; in a sequential
 design it ends its replicate (the next height depends on it), in a grid it is left out of the
@@ -22,7 +24,7 @@ fit.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -141,6 +143,84 @@ def _shot(replicate: int, j: int, given: ShotInput, ev: Evaluation | None, error
                 mechanism=None if ev is None else ev.mechanism, error=error)
 
 
+def guess_go(levels: Sequence[float], goes: Sequence[bool], level: float) -> bool:
+    """A guess of the verdict of the next shot at ``level`` for running ahead
+    (:func:`run_series`): go above the mean of the levels so far, no go below it; at
+    the mean the opposite of the last verdict (an up-and-down series alternates near H50);
+    go for a first shot."""
+    if not levels:
+        return True
+    mean = float(np.mean(levels))
+    if level != mean:
+        return level > mean
+    return not goes[-1]
+
+
+def guessed_levels(design: Any, levels: Sequence[float], goes: Sequence[bool],
+                   n: int) -> list[float]:
+    """The levels of a sequential design's next ``n`` shots after the shots (levels, goes)
+    so far, if every one of them answers as :func:`guess_go` says (the first is the design's
+    next level whatever the answers)."""
+    path_levels, path_goes, out = list(levels), list(goes), []
+    for _ in range(n):
+        x = design.next_level(path_levels, path_goes)
+        out.append(x)
+        path_goes.append(guess_go(path_levels, path_goes, x))
+        path_levels.append(x)
+    return out
+
+
+def _levels(series: Sequence[Shot]) -> tuple[list[float], list[bool]]:
+    return [s.level for s in series], [bool(s.go) for s in series]
+
+
+def run_series(design: Any, evaluate: Callable[[ShotInput], Evaluation],
+               samples: Sequence[Sequence[tuple[tuple[str, float], ...]]], executor: Executor,
+               g: float = STANDARD_GRAVITY,
+               progress: Callable[[int], None] | None = None) -> list[list[Shot]]:
+    """The shots of sequential replicates (samples[r] the samples of replicate r), in rounds.
+
+    Each round sends the next shot of every replicate still running and, while the executor's
+    workers are not all busy, the shots that would follow each one if every verdict went as
+    :func:`guess_go` says; a replicate keeps its shots up to the first whose level its actual
+    verdicts do not lead to (the shot's sample and level are then those of the one-by-one
+    series, so its result is too).  The same shots as one after the other, bit for bit, in fewer
+    rounds; a failed guess costs only a worker's time.  A solver failure ends its replicate (the
+    next level would depend on it).
+    """
+    series: list[list[Shot]] = [[] for _ in samples]
+    running = [r for r, rows in enumerate(samples) if rows]
+    while running:
+        # the workers shared out among the replicates, the first ones getting the remainder
+        share, extra = divmod(executor.workers, len(running))
+        items: list[ShotInput] = []
+        owners: list[int] = []
+        for i, r in enumerate(running):
+            done = len(series[r])
+            ahead = max(1, share + (i < extra))
+            for k, x in enumerate(guessed_levels(design, *_levels(series[r]),
+                                                 min(ahead, len(samples[r]) - done))):
+                items.append(ShotInput(x, samples[r][done + k]))
+                owners.append(r)
+        held: set[int] = set()
+        for r, given, outcome in zip(owners, items, executor.outcomes(evaluate, items),
+                                     strict=True):
+            if r in held:
+                continue
+            if given.level != design.next_level(*_levels(series[r])):
+                held.add(r)  # a guess failed: this shot is not the series' next one
+                continue
+            shot = _shot(r, len(series[r]), given, outcome.value, outcome.error, g)
+            series[r].append(shot)
+            if progress is not None:
+                progress(1)
+            if shot.go is None:
+                held.add(r)
+        running = [r for r in running
+                   if len(series[r]) < len(samples[r]) and series[r][-1].go is not None]
+    return series
+
+
 @dataclass(frozen=True)
 class CampaignShots:
     """Every shot of a campaign's replicates, in replicate then shot order."""
@@ -207,19 +287,8 @@ def run_campaign(design: Any, evaluate: Callable[[ShotInput], Evaluation], scatt
             if progress is not None:
                 progress(1)
         return CampaignShots(tuple(out), replicates, shots)
-    series: list[list[Shot]] = [[] for _ in range(replicates)]
-    running = list(range(replicates))
-    for j in range(shots):  # round j: shot j of every replicate still running
-        items = [ShotInput(design.next_level([s.level for s in series[r]],
-                                             [bool(s.go) for s in series[r]]), samples[r][j])
-                 for r in running]
-        for r, given, outcome in zip(running, items, executor.outcomes(evaluate, items),
-                                     strict=True):
-            series[r].append(_shot(r, j, given, outcome.value, outcome.error, g))
-            if progress is not None:
-                progress(1)
-        # a failed shot ends its replicate: the next level would depend on it
-        running = [r for r in running if series[r][-1].go is not None]
+    series = run_series(design, evaluate, [samples[r][:shots] for r in range(replicates)],
+                        executor, g, progress)
     return CampaignShots(tuple(s for shots_of in series for s in shots_of), replicates, shots)
 
 
