@@ -142,6 +142,46 @@ def column_options(func: Callable[..., Any]) -> Callable[..., Any]:
                         help="tablet cells of the column")(func)
 
 
+def model_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The --model and --element-size options of the commands that run the drop-weight test."""
+    from pbxmat.dropweight.rz.mesh import ELEMENT_SIZE, ELEMENT_SIZE_RANGE
+
+    func = click.option("--element-size", "element_size", default=None,
+                        type=FiniteRange(*ELEMENT_SIZE_RANGE),
+                        help=f"element size of --model rz [m] [default: {ELEMENT_SIZE:g}, the "
+                             "tablet in 20 x 10 elements]")(func)
+    return click.option("--model", default="column", show_default=True,
+                        type=click.Choice(["column", "rz"]),
+                        help="drop-weight model: the 1D column or the 2D axisymmetric r-z "
+                             "model (docs/model.md sections 9, 9.1)")(func)
+
+
+def model_settings(model: str, cells: int, element_size: float | None) -> dict[str, Any]:
+    """The checked settings of --model: {"model", "cells"} or {"model", "element_size_m"};
+    --cells given with rz or --element-size with the column is one error line (exit 2)."""
+    from click.core import ParameterSource
+
+    from pbxmat.dropweight.run import model_options as check
+
+    given = click.get_current_context().get_parameter_source("cells") != ParameterSource.DEFAULT
+    options = check(model, cells if model == "column" or given else None, element_size)
+    if model == "column":
+        return {"model": model, **options}
+    return {"model": model, "element_size_m": options["element_size"]}
+
+
+def settings_label(settings: dict[str, Any]) -> str:
+    """"cells 40" or "rz, elements 0.5 mm" (titles and printed blocks)."""
+    from criteria.dropweight import settings_text
+
+    return settings_text(settings)
+
+
+def _evaluator_settings(settings: dict[str, Any]) -> dict[str, Any]:
+    """The evaluators' keywords of ``model_settings``: model and element_size_m."""
+    return {"model": settings["model"], "element_size_m": settings.get("element_size_m")}
+
+
 def executor_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """The --scheduler option shared by the commands that run independent evaluations."""
     return click.option("--scheduler", default=None, metavar="ADDRESS",
@@ -268,6 +308,7 @@ def critical_temperature_cmd(geometry: str, size_m: float | None, as_table: bool
                    "summary.json, PNG figures)")
 @overwrite_option
 @column_options
+@model_options
 @click.option("--elastic", is_flag=True,
               help="linear-elastic tablet of the analytic checks instead of the PBX model")
 @click.option("--no-points", is_flag=True, help="skip the driver integrations of points A-G")
@@ -275,17 +316,20 @@ def critical_temperature_cmd(geometry: str, size_m: float | None, as_table: bool
 @params_options
 @user_errors
 def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, duration: float,
-                   elastic: bool, no_points: bool, as_json: bool, params_file: str | None,
-                   overrides: tuple[str, ...]) -> None:
-    """Drop-weight test: the reduced-order column and points A-G (docs/dropweight.md)."""
+                   model: str, element_size: float | None, elastic: bool, no_points: bool,
+                   as_json: bool, params_file: str | None, overrides: tuple[str, ...]) -> None:
+    """Drop-weight test: the column or the r-z model and points A-G (docs/dropweight.md,
+    docs/rz.md)."""
     from pbxmat.dropweight import ElasticTablet, run_dropweight, write_outputs
     from pbxmat.dropweight.run import summary_text
     from pbxmat.output import dumps
 
+    settings = model_settings(model, cells, element_size)
     prepare_output(out_dir, overwrite)
     params = load_parameters(params_file, overrides)
-    run = run_dropweight(params, velocity, cells=cells, duration=duration,
-                         model=ElasticTablet(params) if elastic else None,
+    run = run_dropweight(params, velocity, model=model, cells=settings.get("cells"),
+                         element_size=settings.get("element_size_m"), duration=duration,
+                         tablet=ElasticTablet(params) if elastic else None,
                          with_points=not (no_points or elastic), progress=sys.stderr)
     write_outputs(run, out_dir, overwrite=overwrite, command="pbxmat dropweight")
     click.echo(dumps(run.summary) if as_json else summary_text(run.summary))
@@ -378,6 +422,7 @@ def point_cmd(test: str | None, rate: float | None, strain: float | None,
 @click.option("--tol", default=0.05, show_default=True, type=FiniteRange(),
               help="final bracket width [m/s], 1e-3 <= tol < high - low")
 @column_options
+@model_options
 @workers_option
 @executor_options
 @click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False),
@@ -387,8 +432,9 @@ def point_cmd(test: str | None, rate: float | None, strain: float | None,
 @params_options
 @user_errors
 def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, duration: float,
-                          workers: int, scheduler: str | None, out_dir: str | None,
-                          overwrite: bool, as_json: bool, params_file: str | None,
+                          model: str, element_size: float | None, workers: int,
+                          scheduler: str | None, out_dir: str | None, overwrite: bool,
+                          as_json: bool, params_file: str | None,
                           overrides: tuple[str, ...]) -> None:
     """Critical impact velocity by bisection on the drop-weight verdict (docs/validation.md).
 
@@ -410,12 +456,14 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
     if low < high and not MIN_TOL <= tol < high - low:  # a bracket within tol: no search
         raise InputError(f"--tol = {tol:g} m/s is out of range: allowed {MIN_TOL:g} <= tol < "
                          f"high - low = {high - low:g} [m/s]")
+    settings = model_settings(model, cells, element_size)
     if out_dir is not None:
         prepare_output(out_dir, overwrite)
     scheduler = check_scheduler(scheduler)
     params = load_parameters(params_file, overrides)
     workers = usable_workers(workers, scheduler)
-    evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration)
+    evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
+                                                    **_evaluator_settings(settings))
     load = functools.partial(load_kernels, params)  # before the pool forks
     with open_executor(scheduler, workers, prepare=load) as executor:
         result = critical_velocity(evaluator, low, high, tol, params.apparatus.M_hammer,
@@ -435,6 +483,7 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
               help=f"impact velocities [m/s], each 0 < v <= {MAX_VELOCITY:g}, e.g. "
                    "4.0,4.5,6.3,7.7,8.9,11.0")
 @column_options
+@model_options
 @executor_options
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(min=1),
               help="velocities run at once (at most the usable cores)")
@@ -444,8 +493,9 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
 @click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a table")
 @params_options
 @user_errors
-def sweep_cmd(velocities: str, cells: int, duration: float, scheduler: str | None,
-              workers: int, out_dir: str, overwrite: bool, as_json: bool,
+def sweep_cmd(velocities: str, cells: int, duration: float, model: str,
+              element_size: float | None, scheduler: str | None, workers: int, out_dir: str,
+              overwrite: bool, as_json: bool,
               params_file: str | None, overrides: tuple[str, ...]) -> None:
     """Drop-weight verdicts, times and peaks at several impact velocities (docs/validation.md).
 
@@ -459,16 +509,18 @@ def sweep_cmd(velocities: str, cells: int, duration: float, scheduler: str | Non
     from pbxmat.output import atomic_directory, dumps
 
     speeds = parse_velocities(velocities)
+    settings = model_settings(model, cells, element_size)
     prepare_output(out_dir, overwrite)
     scheduler = check_scheduler(scheduler)
     params = load_parameters(params_file, overrides)
     workers = usable_workers(workers, scheduler)
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
-                                                    pressure_jump=True)
+                                                    pressure_jump=True,
+                                                    **_evaluator_settings(settings))
     load = functools.partial(load_kernels, params)  # before the pool forks
     with open_executor(scheduler, workers, prepare=load) as executor:
         result = sweep(speeds, evaluator.run, params, executor=executor)
-    summary = {**result.as_summary(), "cells": cells, "duration_s": duration}
+    summary = {**result.as_summary(), **settings, "duration_s": duration}
     with atomic_directory(out_dir, overwrite=overwrite, command="pbxmat sweep") as tmp:
         result.table.to_csv(tmp / "sweep.csv", index=False)
         result.traces.to_csv(tmp / "traces.csv", index=False)
@@ -622,6 +674,7 @@ def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method
                    "with replicates replicates.csv, precision.csv, precision.png)")
 @overwrite_option
 @column_options
+@model_options
 @executor_options
 @click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1),
               help="evaluations at once (grid shots, replicates; at most the usable cores)")
@@ -632,7 +685,8 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
                  low: str | None, high: str | None, heights: str | None,
                  velocities: str | None, scatter_file: str | None, seed: int, replicates: int,
                  shot_counts: str | None, out_dir: str, overwrite: bool, cells: int,
-                 duration: float, scheduler: str | None, workers: int, as_json: bool,
+                 duration: float, model: str, element_size: float | None,
+                 scheduler: str | None, workers: int, as_json: bool,
                  params_file: str | None, overrides: tuple[str, ...]) -> None:
     """Virtual go/no-go drop-weight campaign: H50, sigma and their intervals (docs/campaign.md).
 
@@ -656,12 +710,14 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
         "start": start, "step": step, "low": low, "high": high, "heights": heights,
         "velocities": velocities})
     counts = parse_shot_counts(shot_counts, shots)
+    settings = model_settings(model, cells, element_size)
     prepare_output(out_dir, overwrite)
     scheduler = check_scheduler(scheduler)
     params = load_parameters(params_file, overrides)
     scatter = load_scatter(scatter_file, params)
     workers = usable_workers(workers, scheduler)
-    evaluate = ShotEvaluator(params, cells=cells, duration_s=duration, g=G)
+    evaluate = ShotEvaluator(params, cells=cells, duration_s=duration, g=G,
+                             **_evaluator_settings(settings))
     load = functools.partial(load_kernels, params)  # before the pool forks
     with open_executor(scheduler, workers, prepare=load) as executor, \
             tqdm(total=replicates * shots, desc="campaign", unit="shot", file=sys.stderr) as bar:
@@ -670,14 +726,14 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
                                 progress=bar.update)
     summary = campaign_summary(campaign, plan, seed=seed, design_options=options,
                                scatter=scatter.as_summary(),
-                               model={"cells": cells, "duration_s": duration}, g=G)
+                               model={**settings, "duration_s": duration}, g=G)
     per_replicate = table = None
     if replicates > 1:
         per_replicate = replicate_estimates(campaign, counts, g=G)
         table = precision_table(per_replicate)
         summary["precision"] = table.to_dict("records")
     title = (f"{design}, {shots} shots, seed {seed} (replicate 0 of {replicates}); "
-             f"cells {cells}, {duration * 1e6:g} us")
+             f"{settings_label(settings)}, {duration * 1e6:g} us")
     write_outputs(out_dir, campaign, summary, plan, title, per_replicate, table, G,
                   overwrite=overwrite)
     click.echo(dumps(summary) if as_json else summary_text(summary))

@@ -171,9 +171,13 @@ class DropWeightEvaluator:
     params : Parameters
         The validated parameter set.
     cells : int
-        Tablet cells of the column (numerical setting).
+        Tablet cells of the column (numerical setting of model "column").
     duration_s : float
         Simulated time [s] (numerical setting).
+    model : str
+        The drop-weight model: "column" (default) or "rz" (docs/model.md sections 9, 9.1).
+    element_size_m : float or None
+        Element size of model "rz" [m] (None: its default 0.5e-3).
     driver_options : mapping
         Passed to ``pbxmat.point.driver.run_points`` (e.g. ``rtol``).
     pressure_jump : bool or None
@@ -189,13 +193,30 @@ class DropWeightEvaluator:
     duration_s: float = 300e-6
     driver_options: Mapping[str, Any] = field(default_factory=dict)
     pressure_jump: bool | None = None
+    model: str = "column"
+    element_size_m: float | None = None
 
     @classmethod
     def from_parameters(cls, params: Parameters, *, cells: int = 40, duration_s: float = 300e-6,
-                        pressure_jump: bool | None = None,
+                        pressure_jump: bool | None = None, model: str = "column",
+                        element_size_m: float | None = None,
                         **driver_options: Any) -> DropWeightEvaluator:
-        """The evaluator of ``params`` with the column's ``cells`` and ``duration_s`` [s]."""
-        return cls(params, cells, duration_s, dict(driver_options), pressure_jump)
+        """The evaluator of ``params`` with the model's settings (the column's ``cells``, the
+        r-z model's ``element_size_m`` [m]) and ``duration_s`` [s]."""
+        from pbxmat.dropweight.run import model_options
+
+        model_options(model, cells if model == "column" else None, element_size_m)
+        return cls(params, cells, duration_s, dict(driver_options), pressure_jump, model,
+                   element_size_m)
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The model's numerical settings (summary keys): model, cells or element_size_m."""
+        if self.model == "column":
+            return {"model": "column", "cells": self.cells}
+        from pbxmat.dropweight.rz.mesh import ELEMENT_SIZE
+
+        return {"model": self.model, "element_size_m": self.element_size_m or ELEMENT_SIZE}
 
     @property
     def integrates_pressure_jump(self) -> bool:
@@ -215,7 +236,9 @@ class DropWeightEvaluator:
         try:
             # the column sampled only as finely as the points read it: the same point
             # histories, bit for bit (``run_dropweight``'s sample_interval)
-            return run_dropweight(self.params, velocity, cells=self.cells,
+            return run_dropweight(self.params, velocity, model=self.model,
+                                  cells=self.cells if self.model == "column" else None,
+                                  element_size=self.element_size_m,
                                   duration=self.duration_s, burn=self.integrates_pressure_jump,
                                   sample_interval=options.get("interval", POINT_INTERVAL),
                                   **options)
@@ -245,13 +268,14 @@ def search_summary(result: CriticalVelocityResult,
         The keys of :meth:`CriticalVelocityResult.as_summary` (critical_velocity_m_s [m/s],
         bracket_m_s [m/s], EK_J [J], drop_height_m [m], first_ignition_point, mechanism, ...),
         each evaluation with its one-line verdict and point records, and cells, duration_s [s]
-        and pressure_jump_integrated (whether the P-jump times were computed).
+        and the model's settings (model, cells or element_size_m), duration_s [s] and
+        pressure_jump_integrated (whether the P-jump times were computed).
     """
     summary = result.as_summary()
     summary["evaluations"] = [{**e.as_summary(), "verdict": e.describe(),
                                "points": e.payload.get("points", [])}
                               for e in result.evaluations]
-    summary.update(cells=evaluator.cells, duration_s=evaluator.duration_s,
+    summary.update(**evaluator.settings, duration_s=evaluator.duration_s,
                    pressure_jump_integrated=evaluator.integrates_pressure_jump)
     return summary
 
@@ -287,9 +311,16 @@ def search_text(summary: dict[str, Any]) -> str:
         "first ignition            " + (f"point {first}, {summary['mechanism']} hot spot "
                                         f"(at {hi:.4g} m/s)" if first else "-"),
         f"evaluations               {len(summary['evaluations'])} "
-        f"(cells {summary['cells']}, duration {summary['duration_s'] * 1e6:.4g} us)",
+        f"({settings_text(summary)}, duration {summary['duration_s'] * 1e6:.4g} us)",
     ]
     lines += [f"  v = {e['velocity_m_s']:8.4g} m/s  {e['verdict']}" for e in summary["evaluations"]]
     if not summary["monotone"]:
         lines.append(describe(summary))
     return "\n".join(lines)
+
+
+def settings_text(summary: dict[str, Any]) -> str:
+    """The model's settings in a summary, as text: "cells 40" or "rz, elements 0.5 mm"."""
+    if summary.get("model", "column") == "column":
+        return f"cells {summary['cells']}"
+    return f"rz, elements {summary['element_size_m'] * 1e3:g} mm"

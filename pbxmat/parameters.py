@@ -190,6 +190,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "H_tab": _pos("m", LENGTH_MAX, "tablet height"),
         "H_pillar": _pos("m", APPARATUS_LENGTH_MAX, "striking-pillar height"),
         "R_sleeve_out": _pos("m", APPARATUS_LENGTH_MAX, "guide-sleeve outer radius"),
+        "H_sleeve": _pos("m", APPARATUS_LENGTH_MAX, "guide-sleeve height (the r-z model)"),
         "clearance": Field("m", lo=0.0, hi=1e-3,
                            doc="radial sleeve-tablet clearance (bound: 5 % of the tablet radius)"),
     },

@@ -118,7 +118,7 @@ def test_search_samples_the_column_at_the_point_interval_with_the_same_results(p
     evaluator = DropWeightEvaluator.from_parameters(params, cells=12, duration_s=40e-6)
     coarse = evaluator.run(8.0)
     fine = run_dropweight(params, 8.0, cells=12, duration=40e-6, burn=False)
-    assert coarse.column.time.size == 41 and fine.column.time.size > 400  # every step here
+    assert coarse.result.time.size == 41 and fine.result.time.size > 400  # every step here
     for name, point in fine.points.items():
         assert point.history.equals(coarse.points[name].history)
     ev_coarse, ev_fine = evaluator(8.0), evaluation_of_run(8.0, fine, params)

@@ -110,6 +110,8 @@ class ShotEvaluator:
         Tablet cells of the column.
     duration_s : float
         Simulated time [s].
+    model : str
+        "column" or "rz"; element_size_m : the r-z model's element size [m] (None: 0.5e-3).
     g : float
         Gravity of v = sqrt(2 g h) [m/s^2].
     """
@@ -118,13 +120,17 @@ class ShotEvaluator:
     cells: int = 40
     duration_s: float = 300e-6
     g: float = STANDARD_GRAVITY
+    model: str = "column"
+    element_size_m: float | None = None
 
     def __call__(self, shot: ShotInput) -> Evaluation:
         from criteria.dropweight import DropWeightEvaluator
 
         params = self.params.with_values(dict(shot.values))
         evaluate = DropWeightEvaluator.from_parameters(params, cells=self.cells,
-                                                       duration_s=self.duration_s)
+                                                       duration_s=self.duration_s,
+                                                       model=self.model,
+                                                       element_size_m=self.element_size_m)
         ev = evaluate(shot.velocity_m_s(self.g))
         return Evaluation(ev.velocity_m_s, ev.ignited, ev.ignition_time_s,
                           ev.first_ignition_point, ev.mechanism)  # without the point records

@@ -73,6 +73,8 @@ class Apparatus:
         Height of each striking pillar [m] (same radius as the tablet).
     R_sleeve_out : float
         Guide-sleeve outer radius [m].
+    H_sleeve : float
+        Guide-sleeve height [m] (the r-z model's sleeve; the column's is a ring spring).
     rho_st, E_st, nu_st : float
         Steel density [kg/m^3], Young's modulus [Pa], Poisson's ratio [-].
     """
@@ -82,6 +84,7 @@ class Apparatus:
     H_tab: float
     H_pillar: float
     R_sleeve_out: float
+    H_sleeve: float
     rho_st: float
     E_st: float
     nu_st: float
@@ -90,7 +93,8 @@ class Apparatus:
     def from_params(cls, params: Parameters) -> Apparatus:
         """Build from ``params.apparatus`` and ``params.steel`` (docs/model.md section 11)."""
         a, s = params.apparatus, params.steel
-        app = cls(a.M_hammer, a.R_tab, a.H_tab, a.H_pillar, a.R_sleeve_out, s.rho, s.E, s.nu)
+        app = cls(a.M_hammer, a.R_tab, a.H_tab, a.H_pillar, a.R_sleeve_out, a.H_sleeve, s.rho,
+                  s.E, s.nu)
         sleeve_stiffness(app.E_st, app.nu_st, app.R_tab, app.R_sleeve_out)  # checks the radii
         return app
 

@@ -29,7 +29,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -48,7 +49,8 @@ from pbxmat.dropweight.chain import (
 )
 from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.friction import face_friction_power, wall_shear_bound
-from pbxmat.dropweight.ledger import ledger_from_samples
+from pbxmat.dropweight.ledger import LEDGER_TERMS, ledger_from_samples
+from pbxmat.dropweight.result import contact_end
 from pbxmat.dropweight.tablet import (
     CONTROL_FAILED,
     ELASTIC,
@@ -77,6 +79,9 @@ from pbxmat.material.state import (
     STATE_SIZE,
 )
 from pbxmat.parameters import Parameters
+
+if TYPE_CHECKING:
+    from pbxmat.dropweight.points import PointHistory, PointSpec
 
 Array = NDArray[np.float64]
 CELL_FIELDS = ("eps_zz", "eps_rr", "sigma_zz", "sigma_rr", "pressure", "von_mises", "p_w", "Y_M",
@@ -145,6 +150,33 @@ class ColumnResult:
     material_updates: int
     pillar_cells: int
     apparatus: Apparatus
+    model: str = "column"
+
+    @property
+    def ledger_terms(self) -> tuple[str, ...]:
+        return LEDGER_TERMS
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """The column's settings and counts (summary.json keys)."""
+        return {"model": self.model, "cells": int(self.z0_cells.size),
+                "pillar_cells": self.pillar_cells, "steps": self.steps}
+
+    def point_history(self, name: str, spec: PointSpec, params: Parameters) -> PointHistory:
+        """The history of one monitored point (``pbxmat.dropweight.points``)."""
+        from pbxmat.dropweight.points import column_point_history
+
+        return column_point_history(self, name, spec, params)
+
+    def write_model_outputs(self, directory: Path, interval: float,
+                            marks: dict[str, float]) -> None:
+        """column.csv (per cell and time every ``interval`` [s]) and the z-t maps of pressure
+        and damage; the column marks no extra times."""
+        from pbxmat.dropweight.figures import zt_maps
+        from pbxmat.dropweight.run import column_table
+
+        column_table(self, interval).to_csv(directory / "column.csv", index=False)
+        zt_maps(self, directory)
 
 
 class ColumnSetup(NamedTuple):
@@ -387,13 +419,6 @@ def _cell_histories(st: ColumnState, k: int, z0_cells: Array) -> dict[str, Array
     return {key: np.ascontiguousarray(fields[key]) for key in CELL_FIELDS}
 
 
-def _contact_end(times: Array, force: Array, releases: Array) -> float | None:
-    """First release of the hammer after its peak force [s], None if it never comes."""
-    t_peak = times[int(np.argmax(force))]
-    later = releases[releases > t_peak]
-    return float(later[0]) if later.size else None
-
-
 def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | None = None, *,
                     cells: int = 40, duration: float = 300e-6, rigid_pillars: bool = False,
                     cfl: float = 0.8, sample_interval: float = COLUMN_SAMPLE_INTERVAL,
@@ -521,7 +546,7 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
                 "displacement": st.s_displacement[:k].copy()},
         energy=ledger_from_samples(times, raw, EK), z0_cells=z0_cells, z0_nodes=z0_nodes,
         EK=EK, velocity=float(velocity),
-        contact_time=_contact_end(times, force, chain.releases[:chain.n_releases[0]]),
+        contact_time=contact_end(times, force, chain.releases[:chain.n_releases[0]]),
         steps=int(st.clock[_STEPS]), substeps=int(tab.count[SUBSTEPS]),
         material_updates=int(tab.count[UPDATES]), pillar_cells=n_p, apparatus=app)
 

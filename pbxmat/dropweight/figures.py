@@ -1,4 +1,5 @@
-"""Figures of a drop-weight run (PNG): column z-t maps, hammer force, energy, point histories."""
+"""Figures of a drop-weight run (PNG): hammer force, energy, point histories (any model), and
+the column's z-t maps."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from pbxmat.dropweight.column import ColumnResult
-from pbxmat.dropweight.ledger import LEDGER_TERMS
 from pbxmat.dropweight.points import LINES, PointHistory
+from pbxmat.dropweight.result import DropWeightResult
 
 US, MM, MPA = 1e6, 1e3, 1e-6
 
@@ -28,12 +29,15 @@ def _zt_map(column: ColumnResult, field: str, scale: float, label: str, path: Pa
     fig.savefig(path, dpi=110)
 
 
-def column_figures(column: ColumnResult, histories: dict[str, PointHistory],
-                   directory: Path) -> None:
-    """z-t maps of pressure and damage, hammer force/velocity, energy ledger, point loading."""
+def zt_maps(column: ColumnResult, directory: Path) -> None:
+    """The column's z-t maps of pressure and damage."""
     _zt_map(column, "pressure", MPA, "pressure [MPa]", directory / "column_pressure_zt.png")
     _zt_map(column, "damage", 1.0, "damage [-]", directory / "column_damage_zt.png")
 
+
+def run_figures(column: DropWeightResult, histories: dict[str, PointHistory],
+                directory: Path) -> None:
+    """Hammer force and velocity, the energy ledger and the points' loading, of either model."""
     fig = Figure(figsize=(7, 5))
     ax = fig.subplots(2, 1, sharex=True)
     ax[0].plot(column.time * US, column.hammer["force"] * 1e-3)
@@ -47,7 +51,8 @@ def column_figures(column: ColumnResult, histories: dict[str, PointHistory],
     fig = Figure(figsize=(7, 4))
     ax = fig.subplots()
     e = column.energy
-    ax.stackplot(column.time * US, *[e[k] for k in LEDGER_TERMS], labels=LEDGER_TERMS)
+    terms = column.ledger_terms
+    ax.stackplot(column.time * US, *[e[k] for k in terms], labels=terms)
     ax.axhline(column.EK, color="k", ls="--", label="EK")
     ax.set_xlabel("time [us]")
     ax.set_ylabel("energy [J]")
@@ -61,7 +66,7 @@ def column_figures(column: ColumnResult, histories: dict[str, PointHistory],
         ax[0].plot(h.time * US, h.pressure * MPA, label=name)
         ax[1].plot(h.time * US, h.p_w * MPA, label=name)
         ax[2].plot(h.time * US, h.tau * MPA, label=name)
-    ax[0].set_ylabel("column pressure [MPa]")
+    ax[0].set_ylabel(f"{column.model} pressure [MPa]")
     ax[1].set_ylabel("sleeve pressure p_w [MPa]")
     ax[2].set_ylabel("imposed shear [MPa]")
     ax[2].set_xlabel("time [us]")

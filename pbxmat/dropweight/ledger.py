@@ -24,10 +24,13 @@ from numpy.typing import NDArray
 LEDGER_TERMS = ("KE_hammer", "KE_column", "E_el_pillars", "E_el_tablet", "E_sleeve", "W_ve",
                 "W_p", "W_cr", "W_friction_wall", "W_contact")
 BESIDE_TERMS = ("W_friction_face", "W_tablet_stress")
+#: the r-z model's ledger: its face friction acts on the mechanics, so its work is in the sum
+RZ_LEDGER_TERMS = (*LEDGER_TERMS, "W_friction_face")
 
 
 def ledger_from_samples(time: NDArray[np.float64], raw: dict[str, NDArray[np.float64]],
-                        EK: float) -> dict[str, NDArray[np.float64]]:
+                        EK: float, terms: tuple[str, ...] = LEDGER_TERMS
+                        ) -> dict[str, NDArray[np.float64]]:
     """The ledger rows at the sample times [s] from the column's raw samples [J] (docs/model.md
     section 10).
 
@@ -35,7 +38,8 @@ def ledger_from_samples(time: NDArray[np.float64], raw: dict[str, NDArray[np.flo
     running integrals W_ve, W_p, W_cr, W_friction_wall, W_contact, W_friction_face and
     W_tablet_stress.  Returns every ledger term, E_el_tablet (the stress work less the
     dissipated terms), ``total`` (their sum), ``residual`` = EK - total and the beside-terms,
-    keyed as LEDGER_TERMS, with ``time``.
+    keyed as LEDGER_TERMS, with ``time``; ``terms`` are those summed (LEDGER_TERMS, or
+    RZ_LEDGER_TERMS with the face friction).
     """
     rows = {"time": np.asarray(time, dtype=float)}
     rows.update({k: raw[k] for k in ("KE_hammer", "KE_column", "E_el_pillars")})
@@ -43,13 +47,13 @@ def ledger_from_samples(time: NDArray[np.float64], raw: dict[str, NDArray[np.flo
     rows["E_sleeve"] = raw["E_sleeve"]
     for term in ("W_ve", "W_p", "W_cr", "W_friction_wall", "W_contact"):
         rows[term] = raw[term]
+    for term in BESIDE_TERMS:
+        rows[term] = raw[term]
     total = np.zeros_like(rows["time"])
-    for term in LEDGER_TERMS:
+    for term in terms:
         total = total + rows[term]
     rows["total"] = total
     rows["residual"] = EK - total
-    for term in BESIDE_TERMS:
-        rows[term] = raw[term]
     return rows
 
 

@@ -14,17 +14,21 @@ spots at each point under that mixed control.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from pbxmat.dropweight.column import ColumnResult
 from pbxmat.dropweight.friction import tau_face
+from pbxmat.material.tensors import COMPONENTS
 from pbxmat.parameters import Parameters
 from pbxmat.point.driver import PointResult, run_points
 from pbxmat.point.loading import LoadingPath
+
+if TYPE_CHECKING:
+    from pbxmat.dropweight.column import ColumnResult
+    from pbxmat.dropweight.result import DropWeightResult
 
 Array = NDArray[np.float64]
 
@@ -93,7 +97,10 @@ class PointHistory:
     tau : (nt,) imposed shear stress magnitude [Pa] (zero on the axis)
     tau_wall : (nt,) |tau_wall| at the point's depth [Pa] (zero off the wall)
     v_z : (nt,) |axial sliding speed| of the side at the point's depth [m/s] (zero off the wall)
-    pressure, sigma_zz, von_mises : (nt,) the column cell's values there [Pa]
+    pressure, sigma_zz, von_mises : (nt,) the model's values there [Pa]
+    strain, stress : (nt, 6) the full strain [-] and stress [Pa] there (Voigt, tensor shear),
+        given by a model that resolves them (the r-z model); the driver then imposes the whole
+        strain.  None for the column, whose points are driven under its mixed control.
     """
 
     name: str
@@ -107,9 +114,11 @@ class PointHistory:
     pressure: Array
     sigma_zz: Array
     von_mises: Array
+    strain: Array | None = None
+    stress: Array | None = None
 
 
-def _weights(z: float, grid: Array) -> tuple[int, int, float]:
+def interpolation_weights(z: float, grid: Array) -> tuple[int, int, float]:
     """Linear interpolation at z on a grid, clamped to the end values: (i, j, weight of j)."""
     if z <= grid[0]:
         return 0, 0, 0.0
@@ -121,14 +130,22 @@ def _weights(z: float, grid: Array) -> tuple[int, int, float]:
     return i, j, float((z - grid[i]) / (grid[j] - grid[i]))
 
 
-def _at(values: Array, where: tuple[int, int, float]) -> Array:
+def node_values(values: Array, where: tuple[int, int, float]) -> Array:
+    """Values (nt, n) interpolated with the weights of :func:`interpolation_weights`."""
     i, j, wj = where
     return (1.0 - wj) * values[:, i] + wj * values[:, j]
 
 
-def extract_point_histories(column: ColumnResult,
+def extract_point_histories(result: DropWeightResult,
                             params: Parameters) -> dict[str, PointHistory]:
-    """The histories of points A-G from a column run (docs/model.md section 9).
+    """The histories of points A-G of a drop-weight run (docs/model.md section 9): each model's
+    ``point_history``."""
+    return {name: result.point_history(name, spec, params) for name, spec in POINTS.items()}
+
+
+def column_point_history(column: ColumnResult, name: str, spec: PointSpec,
+                         params: Parameters) -> PointHistory:
+    """The history of one point from a column run (docs/model.md section 9).
 
     Cell fields are interpolated linearly between cell centres at the point's depth (clamped to
     the end cells, so A and C take the top and bottom cell); node fields (sliding speed, wall
@@ -139,29 +156,27 @@ def extract_point_histories(column: ColumnResult,
     fr = params.friction
     cells, nodes = column.cells, column.nodes
     faces = {0.0: 0, 1.0: column.z0_cells.size - 1}
-    out = {}
-    for name, spec in POINTS.items():
-        z = spec.depth * app.H_tab
-        wc = _weights(z, column.z0_cells)
-        wn = _weights(z, column.z0_nodes)
-        tau_w = np.abs(_at(nodes["tau_wall"], wn)) if spec.on_wall else np.zeros(column.time.size)
-        v_z = np.abs(_at(nodes["v"], wn)) if spec.on_wall else np.zeros(column.time.size)
-        if spec.shear == "none":
-            tau = np.zeros(column.time.size)
-        elif spec.shear == "wall":
-            tau = tau_w
-        else:
-            cell = faces[spec.depth]
-            face = tau_face(cells["sigma_zz"][:, cell], spec.radius * app.R_tab, app.R_tab,
-                            cells["Y_M"][:, cell], cells["pressure"][:, cell],
-                            params.plasticity.alpha_p, fr.mu_face, fr.m_f)
-            tau = face if spec.shear == "face" else np.maximum(face, tau_w)
-        out[name] = PointHistory(
-            name=name, spec=spec, time=column.time, eps_zz=_at(cells["eps_zz"], wc),
-            p_w=_at(cells["p_w"], wc), tau=tau, tau_wall=tau_w, v_z=v_z,
-            pressure=_at(cells["pressure"], wc), sigma_zz=_at(cells["sigma_zz"], wc),
-            von_mises=_at(cells["von_mises"], wc))
-    return out
+    z = spec.depth * app.H_tab
+    wc = interpolation_weights(z, column.z0_cells)
+    wn = interpolation_weights(z, column.z0_nodes)
+    zero = np.zeros(column.time.size)
+    tau_w = np.abs(node_values(nodes["tau_wall"], wn)) if spec.on_wall else zero
+    v_z = np.abs(node_values(nodes["v"], wn)) if spec.on_wall else zero
+    if spec.shear == "none":
+        tau = zero
+    elif spec.shear == "wall":
+        tau = tau_w
+    else:
+        cell = faces[spec.depth]
+        face = tau_face(cells["sigma_zz"][:, cell], spec.radius * app.R_tab, app.R_tab,
+                        cells["Y_M"][:, cell], cells["pressure"][:, cell],
+                        params.plasticity.alpha_p, fr.mu_face, fr.m_f)
+        tau = face if spec.shear == "face" else np.maximum(face, tau_w)
+    return PointHistory(
+        name=name, spec=spec, time=column.time, eps_zz=node_values(cells["eps_zz"], wc),
+        p_w=node_values(cells["p_w"], wc), tau=tau, tau_wall=tau_w, v_z=v_z,
+        pressure=node_values(cells["pressure"], wc), sigma_zz=node_values(cells["sigma_zz"], wc),
+        von_mises=node_values(cells["von_mises"], wc))
 
 
 def point_input_table(histories: dict[str, PointHistory]) -> pd.DataFrame:
@@ -173,19 +188,29 @@ def point_input_table(histories: dict[str, PointHistory]) -> pd.DataFrame:
             "tau [Pa]": h.tau, "tau_wall [Pa]": h.tau_wall, "v_z [m/s]": h.v_z,
             "column_pressure [Pa]": h.pressure, "column_sigma_zz [Pa]": h.sigma_zz,
             "column_von_mises [Pa]": h.von_mises}))
+        if h.strain is not None:
+            for k, c in enumerate(COMPONENTS):
+                frames[-1][f"strain_{c} [-]"] = h.strain[:, k]
+            for k, c in enumerate(COMPONENTS):
+                frames[-1][f"stress_{c} [Pa]"] = h.stress[:, k]
     return pd.concat(frames, ignore_index=True)
 
 
 def loading_path(history: PointHistory, interval: float = POINT_INTERVAL) -> LoadingPath:
-    """The driver's LoadingPath of one point (docs/model.md section 9).
+    """The driver's LoadingPath of one point (docs/model.md sections 9, 9.1).
 
-    eps_zz imposed, sigma_rr = sigma_tt = -p_w, and for the off-axis points the shear tau as a
-    ``traction``: sigma_rz = (1 - d_cr) tau, what the point's crack-degraded boundary layer
-    transmits (docs/dropweight.md; the shear's sign is immaterial to the isotropic point).  The
-    column history is sampled every ``interval`` [s] and interpolated smoothly (PCHIP) by the
-    driver.
+    A point with its full strain history (the r-z model) has every component's strain imposed.
+    A column point has eps_zz imposed, sigma_rr = sigma_tt = -p_w, and for the off-axis points
+    the shear tau as a ``traction``: sigma_rz = (1 - d_cr) tau, what the point's crack-degraded
+    boundary layer transmits (docs/dropweight.md; the shear's sign is immaterial to the
+    isotropic point).  The history is sampled every ``interval`` [s] and interpolated smoothly
+    (PCHIP) by the driver.
     """
     keep = _every(history.time, interval)
+    if history.strain is not None:
+        return LoadingPath(time=history.time[keep],
+                           controls={c: ("strain", history.strain[keep, k])
+                                     for k, c in enumerate(COMPONENTS)}, smooth=True)
     controls = {"zz": ("strain", history.eps_zz[keep]), "xx": ("stress", -history.p_w[keep]),
                 "yy": ("stress", -history.p_w[keep])}
     if history.spec.shear != "none":

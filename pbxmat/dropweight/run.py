@@ -1,13 +1,15 @@
-"""One drop-weight run end to end: column, point histories, point integrations, tables.
+"""One drop-weight run end to end: a model (the column or the r-z model), point histories,
+point integrations, tables.
 
-``run_dropweight`` runs the column (docs/model.md section 9), extracts the histories of points A-G
-and, when
-the single-element driver is installed, integrates each point with its hot spots; ``write_outputs``
-writes column.csv, energy.csv, point_inputs.csv, points.csv (driver), summary.json and figures.
+``run_dropweight`` runs the chosen model (docs/model.md sections 9, 9.1), extracts the histories
+of points A-G and integrates each point with its hot spots; ``write_outputs`` writes energy.csv,
+point_inputs.csv, points.csv (driver), summary.json, the shared figures and the model's own
+outputs (the column's column.csv and z-t maps; the r-z model's fields.nc and field maps).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -17,18 +19,24 @@ import pandas as pd
 
 from pbxmat.dropweight.column import COLUMN_SAMPLE_INTERVAL, ColumnResult, simulate_column
 from pbxmat.dropweight.elastic import ElasticTablet
-from pbxmat.dropweight.ledger import LEDGER_TERMS, closure_error, ledger_table
+from pbxmat.dropweight.ledger import closure_error, ledger_table
 from pbxmat.dropweight.points import (
     PointHistory,
     extract_point_histories,
     integrate_points,
     point_input_table,
 )
+from pbxmat.dropweight.result import DropWeightResult
+from pbxmat.errors import InputError
 from pbxmat.output import atomic_directory, dumps
 from pbxmat.parameters import Parameters
 from pbxmat.progress import ProgressBar
 
-ARRIVAL_PRESSURE = 1.0e6  # [Pa] first stress arrival: pressure first above this (issue 5)
+ARRIVAL_PRESSURE = 1.0e6  # [Pa] first stress arrival: pressure first above this
+#: the drop-weight models: the 1D column (docs/model.md section 9), the r-z model (9.1)
+MODELS = ("column", "rz")
+#: the column's default tablet cells
+CELLS = 40
 
 
 @dataclass
@@ -37,16 +45,59 @@ class DropWeightRun:
 
     Attributes
     ----------
-    column : ColumnResult
+    result : DropWeightResult (the column's or the r-z model's)
     histories : dict of PointHistory (A-G)
     points : dict of driver results (A-G), or None when the driver was not run
     summary : dict (strict-JSON-able; see ``summarise``)
     """
 
-    column: ColumnResult
+    result: DropWeightResult
     histories: dict[str, PointHistory]
     points: dict[str, Any] | None
     summary: dict[str, Any]
+
+
+def model_options(model: str, cells: int | None = None,
+                  element_size: float | None = None) -> dict[str, Any]:
+    """The checked numerical options of ``model``: {"cells": n} for the column (default 40),
+    {"element_size": h [m]} for the r-z model (default 0.5e-3); an option of the other model
+    is one InputError line."""
+    from pbxmat.dropweight.rz.mesh import ELEMENT_SIZE, check_element_size
+
+    if model not in MODELS:
+        raise InputError(f"model = {model!r}: allowed {', '.join(MODELS)}")
+    if model == "column":
+        if element_size is not None:
+            raise InputError("element_size: an option of the rz model only (the column takes "
+                             "cells)")
+        n = CELLS if cells is None else cells
+        if not (isinstance(n, (int, np.integer)) and 4 <= n <= 2000):
+            raise InputError(f"cells = {n!r}: allowed 4 <= cells <= 2000 (integer)")
+        return {"cells": int(n)}
+    if cells is not None:
+        raise InputError("cells: an option of the column model only (the rz model takes "
+                         "element_size)")
+    return {"element_size": check_element_size(ELEMENT_SIZE if element_size is None
+                                               else element_size)}
+
+
+def simulate(params: Parameters, velocity: float, model: str = "column", *,
+             duration: float = 300e-6, tablet: ElasticTablet | None = None,
+             sample_interval: float | None = None,
+             progress: Callable[[float], None] | None = None,
+             **options: Any) -> DropWeightResult:
+    """Run one drop-weight model (``MODELS``) at ``velocity`` [m/s] with its ``options``
+    (``model_options``); ``sample_interval`` [s] defaults to the model's own."""
+    from pbxmat.dropweight.rz.model import RZ_SAMPLE_INTERVAL, simulate_rz
+
+    opts = model_options(model, **options)
+    if model == "column":
+        return simulate_column(params, velocity, tablet, duration=duration,
+                               sample_interval=sample_interval or COLUMN_SAMPLE_INTERVAL,
+                               progress=progress, **opts)
+    return simulate_rz(params, velocity, tablet, duration=duration,
+                       sample_interval=sample_interval or RZ_SAMPLE_INTERVAL, progress=progress,
+                       **opts)
 
 
 def _first_above(time: np.ndarray, values: np.ndarray, level: float) -> float | None:
@@ -54,36 +105,35 @@ def _first_above(time: np.ndarray, values: np.ndarray, level: float) -> float | 
     return float(time[above[0]]) if above.size else None
 
 
-def summarise(column: ColumnResult, histories: dict[str, PointHistory],
+def summarise(result: DropWeightResult, histories: dict[str, PointHistory],
               points: dict[str, Any] | None) -> dict[str, Any]:
     """Summary of a run (summary.json).
 
     Keys: velocity_m_s, EK_J, peak_hammer_force_N, time_peak_hammer_force_s, contact_time_s,
-    ledger_closure (max |EK - sum| / EK), energy_final_J (ledger terms at the end), cells, steps,
-    point_integration ("driver" or why not), and per point: peak_pressure_Pa,
-    time_peak_pressure_s, first_stress_arrival_s (pressure first above 1 MPa), peak_shear_Pa,
-    column_peak_pressure_Pa; with the driver also peak_T_crack_K, ignited, ignition_time_s,
-    hotspot_friction_heat_J_m3 (crack-face heat per unit volume, reported beside the ledger)
-    and crack_work_J_m3 (the crack work integral that bounds it),
-    ignited / ignition_time_s / ignition_mechanism (a hot spot reached Tc: the point's first
-    critical event) and the driver's own summary.
+    ledger_closure (max |EK - sum| / EK), energy_final_J (ledger terms at the end), the
+    model's stats (model, and cells, pillar_cells for the column, element_size_m, elements for
+    the r-z model; steps), point_integration ("driver" or why not), and per point:
+    peak_pressure_Pa, time_peak_pressure_s, first_stress_arrival_s (pressure first above
+    1 MPa), peak_shear_Pa, column_peak_pressure_Pa (the model's own peak pressure there); with
+    the driver also peak_T_crack_K, hotspot_friction_heat_J_m3 (crack-face heat per unit
+    volume, reported beside the ledger) and crack_work_J_m3 (the crack work integral that
+    bounds it), ignited / ignition_time_s / ignition_mechanism (a hot spot reached Tc: the
+    point's first critical event) and the driver's own summary.
     """
-    force = column.hammer["force"]
+    force = result.hammer["force"]
     i_peak = int(np.argmax(force))
-    energy = column.energy
+    energy = result.energy
     summary: dict[str, Any] = {
-        "velocity_m_s": column.velocity,
-        "EK_J": column.EK,
+        "velocity_m_s": result.velocity,
+        "EK_J": result.EK,
         "peak_hammer_force_N": float(force[i_peak]),
-        "time_peak_hammer_force_s": float(column.time[i_peak]),
-        "contact_time_s": column.contact_time,
-        "ledger_closure": closure_error(energy, column.EK),
-        "energy_final_J": {k: float(energy[k][-1]) for k in (*LEDGER_TERMS, "W_friction_face")},
-        "cells": int(column.z0_cells.size),
-        "pillar_cells": column.pillar_cells,
-        "steps": column.steps,
-        "point_integration": "driver" if points is not None else
-        "not run: pbxmat.point.driver is not available",
+        "time_peak_hammer_force_s": float(result.time[i_peak]),
+        "contact_time_s": result.contact_time,
+        "ledger_closure": closure_error(energy, result.EK),
+        "energy_final_J": {k: float(energy[k][-1])
+                           for k in dict.fromkeys((*result.ledger_terms, "W_friction_face"))},
+        **result.stats,
+        "point_integration": "driver" if points is not None else "not run: switched off",
         "points": {},
     }
     for name, h in histories.items():
@@ -117,62 +167,67 @@ def summarise(column: ColumnResult, histories: dict[str, PointHistory],
     return summary
 
 
-def run_dropweight(params: Parameters, velocity: float, *, cells: int = 40,
-                   duration: float = 300e-6, model: ElasticTablet | None = None,
-                   with_points: bool = True, sample_interval: float = COLUMN_SAMPLE_INTERVAL,
+def run_dropweight(params: Parameters, velocity: float, *, model: str = "column",
+                   cells: int | None = None, element_size: float | None = None,
+                   duration: float = 300e-6, tablet: ElasticTablet | None = None,
+                   with_points: bool = True, sample_interval: float | None = None,
                    progress: TextIO | None = None, **driver_options: Any) -> DropWeightRun:
-    """Run the drop-weight test at one impact velocity (docs/model.md sections 9, 10).
+    """Run the drop-weight test at one impact velocity (docs/model.md sections 9, 9.1, 10).
 
     Parameters
     ----------
     params : Parameters
     velocity : float
         Impact velocity [m/s].
-    cells : int
-        Tablet cells (>= 40 recommended).
+    model : str
+        "column" (the 1D column, default) or "rz" (the 2D axisymmetric model).
+    cells : int, optional
+        The column's tablet cells (default 40).
+    element_size : float, optional
+        The r-z model's element size [m] (default 0.5e-3).
     duration : float
         Simulated time [s].
-    model : ElasticTablet, optional
+    tablet : ElasticTablet, optional
         The analytic-check tablet instead of the PBX model.
     with_points : bool
-        Integrate the points with the driver when it is available.
-    sample_interval : float
-        Sampling interval of the column's histories [s] (``simulate_column``).  The points take
-        the first sample at or after each multiple of their own interval (1 us), so a column
-        sampled at that interval gives them the same histories, bit for bit, at 0.83-0.94 of
-        the column's cost (what the critical-velocity search and the sweep do; docs/
-        dropweight.md "Performance"); the default keeps the column's fine histories for its
-        tables and figures.
+        Integrate the points with the driver.
+    sample_interval : float, optional
+        Sampling interval of the model's histories [s] (default the model's own: 0.05 us for
+        the column, 0.5 us for rz).  The points take the first sample at or after each
+        multiple of their own interval (1 us), so a model sampled at that interval gives them
+        the same histories, bit for bit (what the critical-velocity search and the sweep do;
+        docs/dropweight.md "Performance").
     progress : text stream, optional
-        Where to show the run's progress (the column's simulated time, then the points);
-        silent when None.
+        Where to show the run's progress (the simulated time, then the points); silent when
+        None.
     **driver_options
         Passed to ``pbxmat.point.driver.run_point`` through ``integrate_points``.
     """
+    options = model_options(model, cells, element_size)
     bar = ProgressBar("dropweight", duration * 1e6, progress, unit="us")
     try:
-        column = simulate_column(params, velocity, model, cells=cells, duration=duration,
-                                 sample_interval=sample_interval,
-                                 progress=lambda t: bar.advance_to(t * 1e6, "column"))
-        histories = extract_point_histories(column, params)
+        result = simulate(params, velocity, model, duration=duration, tablet=tablet,
+                          sample_interval=sample_interval,
+                          progress=lambda t: bar.advance_to(t * 1e6, model), **options)
+        histories = extract_point_histories(result, params)
         points = None
         if with_points:
-            bar.show("column done; points A-G (driver and hot spots)")
+            bar.show(f"{model} done; points A-G (driver and hot spots)")
             points = integrate_points(params, histories, **driver_options)
     finally:
         bar.close()
-    summary = summarise(column, histories, points)
-    if not with_points:
-        summary["point_integration"] = "not run: switched off"
-    return DropWeightRun(column, histories, points, summary)
+    summary = summarise(result, histories, points)
+    return DropWeightRun(result, histories, points, summary)
 
 
 def load_kernels(params: Parameters) -> None:
-    """Load the compiled kernels into this process (compile them, on a cold cache) by one tiny
-    drop-weight run: 4 cells, 10 us at 8 m/s, with the points and their hot spots.  Processes
+    """Load the compiled kernels into this process (compile them, on a cold cache) by tiny
+    drop-weight runs: the column (4 cells, 10 us at 8 m/s, with the points and their hot
+    spots) and the r-z model (1 mm elements, 2 us).  Processes
     forked afterwards (``criteria.executor.open_executor(prepare=...)``) inherit them instead of
     loading or compiling them each (docs/model.md, "Compiled kernels")."""
     run_dropweight(params, 8.0, cells=4, duration=10e-6, burn=False)
+    run_dropweight(params, 8.0, model="rz", element_size=1e-3, duration=2e-6, burn=False)
 
 
 def column_table(column: ColumnResult, interval: float = 0.5e-6) -> pd.DataFrame:
@@ -220,16 +275,19 @@ def write_outputs(run: DropWeightRun, directory: str | Path,
 
     Returns the names of the files written.
     """
-    from pbxmat.dropweight.figures import column_figures, crack_friction_figure, point_figures
+    from pbxmat.dropweight.figures import crack_friction_figure, point_figures, run_figures
 
+    first = [e["ignition_time_s"] for e in run.summary["points"].values()
+             if e.get("ignition_time_s") is not None]
+    marks = {"first ignition": min(first)} if first else {}
     with atomic_directory(directory, overwrite=overwrite, command=command) as tmp:
-        column_table(run.column, output_interval).to_csv(tmp / "column.csv", index=False)
-        ledger_table(run.column.energy, run.column.EK).to_csv(tmp / "energy.csv", index=False)
+        run.result.write_model_outputs(tmp, output_interval, marks)
+        ledger_table(run.result.energy, run.result.EK).to_csv(tmp / "energy.csv", index=False)
         point_input_table(run.histories).to_csv(tmp / "point_inputs.csv", index=False)
         if run.points is not None:
             point_table(run.points).to_csv(tmp / "points.csv", index=False)
         (tmp / "summary.json").write_text(dumps(run.summary) + "\n")
-        column_figures(run.column, run.histories, tmp)
+        run_figures(run.result, run.histories, tmp)
         if run.points is not None:
             point_figures(run.points, tmp)
             crack_friction_figure(run.points, tmp / "crack_friction.png")
@@ -246,6 +304,7 @@ def summary_text(summary: dict[str, Any]) -> str:
         f"{summary['time_peak_hammer_force_s'] * 1e6:.4g} us",
         "contact time         " + (f"{ct * 1e6:.4g} us" if ct is not None else "still in contact"),
         f"ledger closure       {summary['ledger_closure']:.2e} of EK",
+        f"model                {summary['model']}",
         f"point integration    {summary['point_integration']}",
         "point  peak p [MPa]  at [us]  arrival [us]  peak shear [MPa]  ignited",
     ]
