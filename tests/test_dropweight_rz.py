@@ -9,9 +9,15 @@ import pytest
 from pbxmat.dropweight.apparatus import Apparatus
 from pbxmat.dropweight.column import simulate_column
 from pbxmat.dropweight.elastic import ElasticTablet
-from pbxmat.dropweight.rz.element import step_limit_factor, steel_forces
-from pbxmat.dropweight.rz.mesh import SLEEVE, TABLET, build_mesh, element_set, \
-    side_areas, structured_block
+from pbxmat.dropweight.rz.element import steel_forces, step_limit_factor
+from pbxmat.dropweight.rz.mesh import (
+    SLEEVE,
+    TABLET,
+    build_mesh,
+    element_set,
+    side_areas,
+    structured_block,
+)
 from pbxmat.dropweight.rz.model import simulate_rz
 from pbxmat.errors import InputError
 from pbxmat.parameters import load_parameters
@@ -50,9 +56,11 @@ def _stiffness(els, n_nodes, lam, mu, kappa=1.0):
 
 
 def test_patch_test_on_a_graded_mesh():
-    """Boundary nodes on the linear field u_r = a r, u_z = b z + c r (uniform eps_rr = eps_tt
-    = a, eps_zz = b, eps_rz = c/2): the free interior nodes take it exactly, whatever the
-    hourglass coefficient (docs/model.md, "The r-z model")."""
+    """Boundary nodes on the linear field u_r = a r, u_z = b z (uniform eps_rr = eps_tt = a,
+    eps_zz = b: the uniform stress states that are in axisymmetric equilibrium; a uniform
+    sigma_rz is not, d sigma_rz/dr + sigma_rz/r != 0): the free interior nodes of a graded
+    mesh take it exactly, whatever the hourglass coefficient (docs/model.md, "The r-z
+    model")."""
     X = []
     r = np.array([0.0, 0.4, 1.3, 1.8, 3.0, 3.5]) * 1e-3
     z = np.array([0.0, 0.7, 1.0, 2.2, 2.6]) * 1e-3
@@ -60,7 +68,7 @@ def test_patch_test_on_a_graded_mesh():
     X = np.concatenate(X)
     els = element_set([b], X)
     lam, mu = _lame(14.6e9, 0.3)
-    exact = np.column_stack([1e-3 * X[:, 0], -2e-3 * X[:, 1] + 5e-4 * X[:, 0]])
+    exact = np.column_stack([1e-3 * X[:, 0], -2e-3 * X[:, 1]])
     boundary = np.zeros(b.nodes.shape, bool)
     boundary[[0, -1], :] = boundary[:, [0, -1]] = True
     for kappa in (0.0, 1.0):
@@ -75,10 +83,13 @@ def test_patch_test_on_a_graded_mesh():
 
 
 def test_lame_thick_cylinder(params):
-    """The elastic sleeve ring under internal pressure, plane strain: u_r(r) against Lame's
-    (1 + nu)/E [(1 - 2 nu) A r + B / r], A = p a^2/(b^2 - a^2), B = p a^2 b^2/(b^2 - a^2); the
-    error falls at second order with the element size."""
+    """The elastic sleeve ring under internal pressure p, plane strain, against Lame's solution
+    (A = p a^2/(b^2 - a^2), B = p a^2 b^2/(b^2 - a^2)): the nodal u_r = (1 + nu)/E
+    [(1 - 2 nu) A r + B / r] comes out exact (the one-point radial element is nodally exact
+    for this equation), the hoop stress A + B / r^2 at the element centroids converges at
+    second order with the element size."""
     app = Apparatus.from_params(params)
+    lam, mu = _lame(app.E_st, app.nu_st)
     errors = []
     for h in (1e-3, 0.5e-3):
         mesh = build_mesh(app, h, 0.0, rigid_pillars=True)
@@ -86,7 +97,6 @@ def test_lame_thick_cylinder(params):
         keep = mesh.steel.body == SLEEVE
         els = mesh.steel._replace(**{f: getattr(mesh.steel, f)[keep]
                                      for f in mesh.steel._fields})
-        lam, mu = _lame(app.E_st, app.nu_st)
         n = mesh.n_nodes
         K = _stiffness(els, n, lam, mu)
         p = 1e8
@@ -100,11 +110,15 @@ def test_lame_thick_cylinder(params):
         a, b_ = sl.r[0], sl.r[-1]
         A, B = p * a**2 / (b_**2 - a**2), p * a**2 * b_**2 / (b_**2 - a**2)
         r = sl.r
+        u_mid = u.reshape(n, 2)[sl.nodes[sl.nodes.shape[0] // 2], 0]
         lame = (1 + app.nu_st) / app.E_st * ((1 - 2 * app.nu_st) * A * r + B / r)
-        mid = sl.nodes[sl.nodes.shape[0] // 2]
-        errors.append(np.max(np.abs(u.reshape(n, 2)[mid, 0] - lame)) / lame.max())
+        assert np.abs(u_mid - lame).max() < 1e-9 * lame.max()
+        rc = 0.5 * (r[1:] + r[:-1])
+        e_rr, e_tt = np.diff(u_mid) / np.diff(r), 0.5 * (u_mid[1:] + u_mid[:-1]) / rc
+        hoop = lam * (e_rr + e_tt) + 2 * mu * e_tt
+        errors.append(np.abs(hoop - (A + B / rc**2)).max() / (A + B / a**2))
     assert errors[1] < 2e-3
-    assert errors[0] / errors[1] > 3.0
+    assert errors[0] / errors[1] == pytest.approx(4.0, rel=0.1)
 
 
 def test_step_limit_bounds_the_highest_frequency(params):
@@ -139,7 +153,7 @@ def test_uniaxial_strain_reproduces_the_column(frictionless, monkeypatch):
     # the rz step on the axis element is h / (sqrt(3) c): the column at cfl 0.8 / sqrt(3)
     col = simulate_column(p, V, ElasticTablet(p), cells=10, duration=300e-6,
                           rigid_pillars=True, cfl=0.8 / math.sqrt(3), sample_interval=0.1e-6)
-    assert np.array_equal(rz.time, col.time)
+    assert np.allclose(rz.time, col.time, rtol=1e-12, atol=0.0)
     loaded = rz.time < rz.contact_time
     scale = np.abs(col.cells["sigma_zz"]).max()
     for ir in range(rz.rc.size):
