@@ -464,7 +464,7 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
     workers = usable_workers(workers, scheduler)
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
                                                     **_evaluator_settings(settings))
-    load = functools.partial(load_kernels, params)  # before the pool forks
+    load = functools.partial(load_kernels, params, settings["model"])  # before the fork
     with open_executor(scheduler, workers, prepare=load) as executor:
         result = critical_velocity(evaluator, low, high, tol, params.apparatus.M_hammer,
                                    workers=workers, executor=executor)
@@ -517,7 +517,7 @@ def sweep_cmd(velocities: str, cells: int, duration: float, model: str,
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
                                                     pressure_jump=True,
                                                     **_evaluator_settings(settings))
-    load = functools.partial(load_kernels, params)  # before the pool forks
+    load = functools.partial(load_kernels, params, settings["model"])  # before the fork
     with open_executor(scheduler, workers, prepare=load) as executor:
         result = sweep(speeds, evaluator.run, params, executor=executor)
     summary = {**result.as_summary(), **settings, "duration_s": duration}
@@ -718,7 +718,7 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
     workers = usable_workers(workers, scheduler)
     evaluate = ShotEvaluator(params, cells=cells, duration_s=duration, g=G,
                              **_evaluator_settings(settings))
-    load = functools.partial(load_kernels, params)  # before the pool forks
+    load = functools.partial(load_kernels, params, settings["model"])  # before the fork
     with open_executor(scheduler, workers, prepare=load) as executor, \
             tqdm(total=replicates * shots, desc="campaign", unit="shot", file=sys.stderr) as bar:
         campaign = run_campaign(plan, evaluate, scatter, shots=shots, seed=seed,

@@ -212,3 +212,18 @@ def test_tablet_block_is_the_first(params):
     assert np.array_equal(mesh.blocks[TABLET].elements.ravel(), np.arange(50))
     assert mesh.tablet.zc[12] == pytest.approx(1.5e-3) and mesh.tablet.rc[12] == pytest.approx(
         2.5e-3)
+
+
+@pytest.mark.slow
+def test_peak_pressure_at_C_converges(params):
+    """PBX model, 4.5 m/s, 300 us: the peak pressure at C changes by less than 1 % per halving
+    of the element size over 1.0, 0.5, 0.25 mm (it rises by about 0.6 % each time: the point
+    sits at the bottom element's centroid, h/2 above the face, and the pressure grows towards
+    the face; docs/rz.md "Cost and convergence")."""
+    from pbxmat.dropweight.points import POINTS
+
+    peaks = []
+    for h in (1e-3, 0.5e-3, 0.25e-3):
+        r = simulate_rz(params, V, element_size=h, duration=300e-6, sample_interval=1e-6)
+        peaks.append(r.point_history("C", POINTS["C"], params).pressure.max())
+    assert abs(peaks[1] / peaks[0] - 1) < 0.01 and abs(peaks[2] / peaks[1] - 1) < 0.01

@@ -396,7 +396,8 @@ def advance_column(cs: ColumnSetup, c: Chain, ts: TabletSetup, tab: TabletState,
         st.clock[_STEPS] += 1
 
 
-def _check(name: str, value: float, lo: float, hi: float, unit: str) -> None:
+def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
+    """One InputError line unless lo < value <= hi (finite)."""
     if not (math.isfinite(value) and lo < value <= hi):
         raise InputError(f"{name} = {value!r}: allowed {lo:g} < {name} <= {hi:g} [{unit}]")
 
@@ -474,10 +475,10 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
     SolverError
         The material state turned non-finite, or a control or friction update failed.
     """
-    _check("velocity", velocity, 0.0, MAX_VELOCITY, "m/s")
-    _check("duration", duration, 0.0, MAX_DURATION, "s")
-    _check("cfl", cfl, 0.0, 1.0, "-")
-    _check("sample_interval", sample_interval, 0.0, duration, "s")
+    check_range("velocity", velocity, 0.0, MAX_VELOCITY, "m/s")
+    check_range("duration", duration, 0.0, MAX_DURATION, "s")
+    check_range("cfl", cfl, 0.0, 1.0, "-")
+    check_range("sample_interval", sample_interval, 0.0, duration, "s")
     if not (isinstance(cells, (int, np.integer)) and 4 <= cells <= 2000):
         raise InputError(f"cells = {cells!r}: allowed 4 <= cells <= 2000 (integer)")
     if not (isinstance(material_every, (int, np.integer)) and 1 <= material_every <= 64):

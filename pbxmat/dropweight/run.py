@@ -220,19 +220,21 @@ def run_dropweight(params: Parameters, velocity: float, *, model: str = "column"
     return DropWeightRun(result, histories, points, summary)
 
 
-def load_kernels(params: Parameters) -> None:
-    """Load the compiled kernels into this process (compile them, on a cold cache) by tiny
-    drop-weight runs: the column (4 cells, 10 us at 8 m/s, with the points and their hot
-    spots) and the r-z model (1 mm elements, 2 us).  Processes
-    forked afterwards (``criteria.executor.open_executor(prepare=...)``) inherit them instead of
-    loading or compiling them each (docs/model.md, "Compiled kernels")."""
-    run_dropweight(params, 8.0, cells=4, duration=10e-6, burn=False)
-    run_dropweight(params, 8.0, model="rz", element_size=1e-3, duration=2e-6, burn=False)
+def load_kernels(params: Parameters, model: str = "column") -> None:
+    """Load the compiled kernels of ``model`` into this process (compile them, on a cold cache)
+    by a tiny drop-weight run at 8 m/s with the points and their hot spots: the column at 4
+    cells for 10 us, the r-z model at 1 mm for 2 us.  Processes forked afterwards
+    (``criteria.executor.open_executor(prepare=...)``) inherit them instead of loading or
+    compiling them each (docs/model.md, "Compiled kernels")."""
+    if model == "column":
+        run_dropweight(params, 8.0, cells=4, duration=10e-6, burn=False)
+    else:
+        run_dropweight(params, 8.0, model=model, element_size=1e-3, duration=2e-6, burn=False)
 
 
 def column_table(column: ColumnResult, interval: float = 0.5e-6) -> pd.DataFrame:
     """Tidy per-cell, per-time table (column.csv), decimated to ``interval`` [s]."""
-    keep = _decimate(column.time, interval)
+    keep = decimate(column.time, interval)
     n = column.z0_cells.size
     c = column.cells
     return pd.DataFrame({
@@ -250,7 +252,7 @@ def column_table(column: ColumnResult, interval: float = 0.5e-6) -> pd.DataFrame
     })
 
 
-def _decimate(time: np.ndarray, interval: float) -> np.ndarray:
+def decimate(time: np.ndarray, interval: float) -> np.ndarray:
     """Indices of the first samples at or after each multiple of interval."""
     marks = np.arange(0.0, time[-1] + 0.5 * interval, interval)
     idx = np.unique(np.minimum(np.searchsorted(time, marks - 1e-15), time.size - 1))

@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.io import netcdf_file
 
+from pbxmat.dropweight.run import decimate
 from pbxmat.dropweight.rz.result import von_mises_of
 
 if TYPE_CHECKING:
@@ -40,14 +41,9 @@ def element_fields(result: RZResult) -> dict[str, tuple[np.ndarray, str, str]]:
     }
 
 
-def _decimate(time: np.ndarray, interval: float) -> np.ndarray:
-    marks = np.arange(0.0, time[-1] + 0.5 * interval, interval)
-    return np.unique(np.minimum(np.searchsorted(time, marks - 1e-15), time.size - 1))
-
-
 def write_fields(result: RZResult, path: Path, interval: float) -> None:
     """fields.nc: the element fields and the side's contact fields every ``interval`` [s]."""
-    keep = _decimate(result.time, interval)
+    keep = decimate(result.time, interval)
     with netcdf_file(path, "w") as nc:
         nc.title = "pbxmat r-z drop-weight model: tablet fields"
         nc.velocity_m_s = result.velocity

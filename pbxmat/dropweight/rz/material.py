@@ -2,38 +2,45 @@
 8; the multirate update of docs/dropweight.md).
 
 Each element is one material point (the PBX model, or the elastic tablet of the checks) driven
-by its one-point strain rate D (6,).  Two update modes, as in the column:
-
-- a full update per step: one forward-Euler step of the state at D, subcycled (k equal
-  substeps at the same D) where stiffness_rate dt > STIFFNESS_LIMIT;
-- a macro step of up to ``material_every`` steps: the stress follows the exact affine stress
-  rate sigma_dot = r0 + T D of the macro step's start state, and the state takes one
-  forward-Euler step with the mean strain rate when the macro step closes.
-
-The column's update does the same under its 1D mixed control (``pbxmat.dropweight.tablet``);
-this module is its strain-driven counterpart for elements whose strain rate the mesh gives.
+by its one-point strain rate D (6,), on the column's tablet arrays (``TabletState``): a full
+update per step is one forward-Euler step of the state at D, subcycled (k equal substeps at the
+same D) where stiffness_rate dt > STIFFNESS_LIMIT; a macro step of up to ``material_every``
+steps lets the stress follow the exact affine stress rate r0 + T D of its start state and
+updates the state once with the mean strain rate when it closes (the column's ``_open_macro``
+and ``_close_macro``, which do not depend on its 1D control).
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from pbxmat.dropweight.elastic import ElasticConstants, elastic_rates_at, elastic_state_terms
+from pbxmat.dropweight.elastic import ElasticConstants
 from pbxmat.dropweight.tablet import (
-    ELASTIC,
+    INFO_CURRENT,
+    INFO_VERSION,
+    MACRO_K,
+    MACRO_OPEN,
+    MACRO_STEPS,
     MAX_SUBSTEPS,
     NON_FINITE,
-    PBX,
     STIFFNESS_LIMIT,
+    SUBSTEPS,
     TOO_STIFF,
+    UPDATES,
+    TabletSetup,
+    TabletState,
+    _all_finite,
+    _close_macro,
+    _open_macro,
+    _rates,
+    _stress_rate_info,
+    _terms,
 )
-from pbxmat.material.model import MaterialConstants, rates_at, state_terms, stress_rate_at, tangent
+from pbxmat.material.model import MaterialConstants
 from pbxmat.material.state import (
-    I_SIGDOT,
     I_STIFF,
     I_STRESS,
     I_WCR,
@@ -44,100 +51,16 @@ from pbxmat.material.state import (
     STATE_SIZE,
 )
 
-__all__ = ["ELASTIC", "PBX", "MAX_SUBSTEPS", "NON_FINITE", "TOO_STIFF", "PointsSetup",
-           "PointsState", "new_points", "points_start", "points_step"]
 
-#: slots of PointsState.count
-UPDATES, SUBSTEPS, INFO_VERSION, MACRO_OPEN, MACRO_K, MACRO_STEPS = range(6)
-
-
-class PointsSetup(NamedTuple):
-    """Material kind (PBX or ELASTIC), its constants and the macro-step length."""
-
-    kind: int
-    K: MaterialConstants
-    Ke: ElasticConstants
-    material_every: int
-
-
-class PointsState(NamedTuple):
-    """n material points: y (n, STATE_SIZE); terms (n, INFO_SIZE) the state terms of y; info
-    (n, INFO_SIZE) with the stress rate at the last D (the open macro step's start state while
-    one is open); sigma, eps, D (n, 6); the macro step's start strain m_eps, tangent m_T
-    (n, 6, 6), D-free stress rate m_r0 and dissipation rates m_diss (n, 3); count (6,); m_elapsed
-    (1,) [s]; err (3,): code, point, time [s]."""
-
-    y: np.ndarray
-    terms: np.ndarray
-    info: np.ndarray
-    sigma: np.ndarray
-    eps: np.ndarray
-    D: np.ndarray
-    m_eps: np.ndarray
-    m_T: np.ndarray
-    m_r0: np.ndarray
-    m_diss: np.ndarray
-    count: np.ndarray
-    m_elapsed: np.ndarray
-    err: np.ndarray
-
-
-def new_points(y0: np.ndarray) -> PointsState:
-    """The arrays of n points from their initial states y0 (n, STATE_SIZE)."""
-    n = y0.shape[0]
-    return PointsState(y=y0.copy(), terms=np.zeros((n, INFO_SIZE)),
-                       info=np.zeros((n, INFO_SIZE)), sigma=np.zeros((n, 6)),
-                       eps=np.zeros((n, 6)), D=np.zeros((n, 6)), m_eps=np.zeros((n, 6)),
-                       m_T=np.zeros((n, 6, 6)), m_r0=np.zeros((n, 6)), m_diss=np.zeros((n, 3)),
-                       count=np.zeros(6, np.int64), m_elapsed=np.zeros(1), err=np.zeros(3))
+def material_setup(kind: int, K: MaterialConstants, Ke: ElasticConstants,
+                   material_every: int) -> TabletSetup:
+    """The tablet setup of strain-driven points (no sleeve control)."""
+    return TabletSetup(kind=kind, K=K, Ke=Ke, kR=0.0, gap_strain=0.0,
+                       material_every=material_every, one_pass=True)
 
 
 @njit(cache=True)
-def _terms(s: PointsSetup, y: np.ndarray, info: np.ndarray) -> None:
-    if s.kind == PBX:
-        state_terms(y, False, s.K, info)
-    else:
-        elastic_state_terms(y, s.Ke, info)
-
-
-@njit(cache=True)
-def _rates(s: PointsSetup, y: np.ndarray, info: np.ndarray, D: np.ndarray,
-           ydot: np.ndarray) -> None:
-    if s.kind == PBX:
-        rates_at(y, info, D, s.K, ydot)
-    else:
-        elastic_rates_at(y, info, D, s.Ke, ydot)
-
-
-@njit(cache=True)
-def _stress_rate_info(s: PointsSetup, y: np.ndarray, info: np.ndarray, D: np.ndarray) -> None:
-    if s.kind == PBX:
-        stress_rate_at(y, info, D, s.K, info[I_SIGDOT:I_SIGDOT + 6])
-    else:
-        elastic_rates_at(y, info, D, s.Ke, np.empty(STATE_SIZE))
-
-
-@njit(cache=True)
-def _finite(x: np.ndarray) -> bool:
-    for v in x.ravel():
-        if not math.isfinite(v):
-            return False
-    return True
-
-
-@njit(cache=True)
-def points_start(s: PointsSetup, t: PointsState) -> None:
-    """State terms, stress, strain and rates info (at D = 0) of the initial states."""
-    for i in range(t.y.shape[0]):
-        _terms(s, t.y[i], t.terms[i])
-        t.sigma[i] = t.terms[i, I_STRESS:I_STRESS + 6]
-        t.eps[i] = t.y[i, S_STRAIN:S_STRAIN + 6]
-        t.info[i] = t.terms[i]
-        _stress_rate_info(s, t.y[i], t.info[i], t.D[i])
-
-
-@njit(cache=True)
-def _full_update(s: PointsSetup, t: PointsState, D: np.ndarray, dt: float, time: float,
+def _full_update(s: TabletSetup, t: TabletState, D: np.ndarray, dt: float, time: float,
                  work: np.ndarray, diss: np.ndarray) -> None:
     ydot = np.empty(STATE_SIZE)
     scratch = np.empty(INFO_SIZE)
@@ -165,7 +88,7 @@ def _full_update(s: PointsSetup, t: PointsState, D: np.ndarray, dt: float, time:
             d0 += h * scratch[I_WVE]
             d1 += h * scratch[I_WP]
             d2 += h * scratch[I_WCR]
-        if not (_finite(t.sigma[i]) and _finite(y)):
+        if not (_all_finite(t.sigma[i]) and _all_finite(y)):
             t.err[0], t.err[1], t.err[2] = NON_FINITE, i, time
             return
         work[i] = w
@@ -175,67 +98,14 @@ def _full_update(s: PointsSetup, t: PointsState, D: np.ndarray, dt: float, time:
             t.D[i, k] = D[i, k]
         t.info[i] = terms
         _stress_rate_info(s, y, t.info[i], D[i])
+    t.count[INFO_CURRENT] = 1
     t.count[INFO_VERSION] += 1
 
 
 @njit(cache=True)
-def _open_macro(s: PointsSetup, t: PointsState, dt: float) -> None:
-    stiff = 0.0
-    for i in range(t.y.shape[0]):
-        stiff = max(stiff, t.info[i, I_STIFF])
-    k = s.material_every
-    if stiff > 0.0:
-        k = min(k, int(STIFFNESS_LIMIT / (stiff * dt)))
-    if k < 2:
-        return
-    for i in range(t.y.shape[0]):
-        tangent(t.info[i], t.m_T[i])
-        for r in range(6):
-            acc = 0.0
-            for c in range(6):
-                acc += t.m_T[i, r, c] * t.D[i, c]
-            t.m_r0[i, r] = t.info[i, I_SIGDOT + r] - acc
-        t.m_diss[i, 0] = t.info[i, I_WVE]
-        t.m_diss[i, 1] = t.info[i, I_WP]
-        t.m_diss[i, 2] = t.info[i, I_WCR]
-    t.m_eps[:] = t.eps
-    t.count[MACRO_OPEN] = 1
-    t.count[MACRO_K] = k
-    t.count[MACRO_STEPS] = 0
-    t.m_elapsed[0] = 0.0
-
-
-@njit(cache=True)
-def _close_macro(s: PointsSetup, t: PointsState, time: float) -> None:
-    elapsed = t.m_elapsed[0]
-    D_mean = np.empty(6)
-    ydot = np.empty(STATE_SIZE)
-    scratch = np.empty(INFO_SIZE)
-    for i in range(t.y.shape[0]):
-        y, terms, info = t.y[i], t.terms[i], t.info[i]
-        for k in range(6):
-            D_mean[k] = (t.eps[i, k] - t.m_eps[i, k]) / elapsed
-        scratch[:] = terms
-        _rates(s, y, scratch, D_mean, ydot)
-        for k in range(STATE_SIZE):
-            y[k] += elapsed * ydot[k]
-        _terms(s, y, terms)
-        for k in range(6):
-            t.sigma[i, k] = terms[I_STRESS + k]
-            t.eps[i, k] = y[S_STRAIN + k]
-        if not (_finite(t.sigma[i]) and _finite(y)):
-            t.err[0], t.err[1], t.err[2] = NON_FINITE, i, time
-            return
-        info[:] = terms
-        _stress_rate_info(s, y, info, t.D[i])
-    t.count[INFO_VERSION] += 1
-    t.count[UPDATES] += 1
-    t.count[MACRO_OPEN] = 0
-
-
-@njit(cache=True)
-def _predict(t: PointsState, D: np.ndarray, dt: float, work: np.ndarray,
+def _predict(t: TabletState, D: np.ndarray, dt: float, work: np.ndarray,
              diss: np.ndarray) -> None:
+    """One step of the open macro step: sigma += dt (r0 + T D), eps += dt D."""
     for i in range(t.y.shape[0]):
         w = 0.0
         for r in range(6):
@@ -256,7 +126,7 @@ def _predict(t: PointsState, D: np.ndarray, dt: float, work: np.ndarray,
 
 
 @njit(cache=True)
-def points_step(s: PointsSetup, t: PointsState, D: np.ndarray, dt: float, time: float,
+def points_step(s: TabletSetup, t: TabletState, D: np.ndarray, dt: float, time: float,
                 work: np.ndarray, diss: np.ndarray) -> None:
     """Advance every point by dt at the strain rates D (n, 6) [1/s]; work (n,) and diss (n, 3)
     receive the step's stress work and dissipation (W_ve, W_p, W_cr) densities [J/m^3]; a
@@ -269,3 +139,7 @@ def points_step(s: PointsSetup, t: PointsState, D: np.ndarray, dt: float, time: 
             _close_macro(s, t, time + dt)
     else:
         _full_update(s, t, D, dt, time, work, diss)
+
+
+__all__ = ["INFO_VERSION", "MAX_SUBSTEPS", "NON_FINITE", "SUBSTEPS", "TOO_STIFF", "UPDATES",
+           "material_setup", "points_step"]

@@ -15,21 +15,17 @@ from collections.abc import Callable
 import numpy as np
 
 from pbxmat.dropweight.apparatus import Apparatus
-from pbxmat.dropweight.column import MATERIAL_EVERY, MAX_DURATION, MAX_VELOCITY
+from pbxmat.dropweight.column import MATERIAL_EVERY, MAX_DURATION, MAX_VELOCITY, check_range
 from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.rz.contact import Contacts, Friction
 from pbxmat.dropweight.rz.element import KAPPA, step_limit_factor
 from pbxmat.dropweight.rz.material import (
-    ELASTIC,
     MAX_SUBSTEPS,
     NON_FINITE,
-    PBX,
     SUBSTEPS,
     TOO_STIFF,
     UPDATES,
-    PointsSetup,
-    new_points,
-    points_start,
+    material_setup,
 )
 from pbxmat.dropweight.rz.mesh import (
     ELEMENT_SIZE,
@@ -59,6 +55,7 @@ from pbxmat.dropweight.rz.solver import (
     new_state,
     start,
 )
+from pbxmat.dropweight.tablet import ELASTIC, PBX, new_tablet, tablet_start
 from pbxmat.errors import InputError, SolverError
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.state import STATE_SIZE
@@ -66,11 +63,6 @@ from pbxmat.parameters import Parameters
 
 #: default sampling interval of the r-z histories [s] (the points read every 1 us)
 RZ_SAMPLE_INTERVAL = 0.5e-6
-
-
-def _check(name: str, value: float, lo: float, hi: float, unit: str) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and lo < value <= hi):
-        raise InputError(f"{name} = {value!r}: allowed {lo:g} < {name} <= {hi:g} [{unit}]")
 
 
 def _adjacent(elements: np.ndarray, j: int) -> np.ndarray:
@@ -174,10 +166,10 @@ def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | Non
     SolverError
         Where (time, element or node, variable) and why the loop stopped.
     """
-    _check("velocity", velocity, 0.0, MAX_VELOCITY, "m/s")
-    _check("duration", duration, 0.0, MAX_DURATION, "s")
-    _check("cfl", cfl, 0.0, 1.0, "-")
-    _check("sample_interval", sample_interval, 0.0, duration, "s")
+    check_range("velocity", velocity, 0.0, MAX_VELOCITY, "m/s")
+    check_range("duration", duration, 0.0, MAX_DURATION, "s")
+    check_range("cfl", cfl, 0.0, 1.0, "-")
+    check_range("sample_interval", sample_interval, 0.0, duration, "s")
     if not (isinstance(kappa, (int, float)) and 0.0 <= kappa <= 2.0):
         raise InputError(f"kappa = {kappa!r}: allowed 0 <= kappa <= 2 [-]")
     if not (isinstance(material_every, (int, np.integer)) and 1 <= material_every <= 64):
@@ -192,10 +184,10 @@ def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | Non
     rho = float(params.elastic.rho0)
     n_t = mesh.tablet.conn.shape[0]
     y0 = material.initial_state(n_t) if tablet is None else np.zeros((n_t, STATE_SIZE))
-    ps = PointsSetup(kind=PBX if tablet is None else ELASTIC, K=material.constants,
-                     Ke=elastic.constants, material_every=int(material_every))
-    pts = new_points(y0)
-    points_start(ps, pts)
+    ps = material_setup(PBX if tablet is None else ELASTIC, material.constants,
+                        elastic.constants, int(material_every))
+    pts = new_tablet(y0)
+    tablet_start(ps, pts)
     E, nu = app.E_st, app.nu_st
     lam_st = E * nu / ((1 + nu) * (1 - 2 * nu))
     mu_st = E / (2 * (1 + nu))

@@ -33,12 +33,8 @@ from pbxmat.dropweight.rz.element import (
     hourglass_rate,
     steel_forces,
 )
-from pbxmat.dropweight.rz.material import (
-    INFO_VERSION,
-    PointsSetup,
-    PointsState,
-    points_step,
-)
+from pbxmat.dropweight.rz.material import INFO_VERSION, points_step
+from pbxmat.dropweight.tablet import TabletSetup, TabletState
 from pbxmat.material.state import (
     I_A,
     I_C,
@@ -149,7 +145,7 @@ def new_state(n_nodes: int, n_tab: int, n_wall: int, n_face: int, samples: int) 
 
 
 @njit(cache=True)
-def _tablet_limit(cs: Setup, t: PointsState) -> float:
+def _tablet_limit(cs: Setup, t: TabletState) -> float:
     """min over the tablet elements of step-limit factor / wave speed [s]."""
     best = np.inf
     for e in range(cs.t_lim.size):
@@ -158,7 +154,7 @@ def _tablet_limit(cs: Setup, t: PointsState) -> float:
 
 
 @njit(cache=True)
-def _forces(cs: Setup, t: PointsState, st: State) -> None:
+def _forces(cs: Setup, t: TabletState, st: State) -> None:
     """Element forces f from the displacements (steel) and the tablet's stresses and hourglass
     forces; the steel strain energy per body into st.energy."""
     st.f[:] = 0.0
@@ -179,7 +175,7 @@ def _accelerations(cs: Setup, c: Contacts, st: State, time: float) -> None:
 
 
 @njit(cache=True)
-def _record(cs: Setup, c: Contacts, t: PointsState, st: State, time: float) -> None:
+def _record(cs: Setup, c: Contacts, t: TabletState, st: State, time: float) -> None:
     k = int(st.clock[SAMPLES])
     if k > 0 and st.s_time[k - 1] == time:
         return
@@ -227,7 +223,7 @@ def _kinetic(cs: Setup, st: State) -> float:
 
 
 @njit(cache=True)
-def start(cs: Setup, c: Contacts, ps: PointsSetup, t: PointsState, st: State,
+def start(cs: Setup, c: Contacts, ps: TabletSetup, t: TabletState, st: State,
           velocity: float) -> None:
     """The state at impact: the hammer at ``velocity`` [m/s] on its face (merged with the
     nodes in contact, momentum conserved; the kinetic energy lost is W_contact)."""
@@ -251,7 +247,7 @@ def start(cs: Setup, c: Contacts, ps: PointsSetup, t: PointsState, st: State,
 
 
 @njit(cache=True)
-def advance(cs: Setup, c: Contacts, ps: PointsSetup, t: PointsState, st: State,
+def advance(cs: Setup, c: Contacts, ps: TabletSetup, t: TabletState, st: State,
             t_stop: float) -> None:
     """Run the loop (module docstring) until ``t_stop`` or the duration [s], recording a sample
     at the first step past each multiple of the sample interval; a failure stops it with the
