@@ -39,6 +39,8 @@ class LatentThreshold:
     cells: int = 0
     duration_s: float = 0.0
     g: float = 9.80665
+    model: str = "column"
+    element_size_m: float | None = None
 
     def __call__(self, shot: ShotInput) -> Evaluation:
         z = (dict(shot.values)["crack.mu_s"] - 0.35) / 0.035
