@@ -133,8 +133,9 @@ def main() -> None:
     params = load_parameters(args.params)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
                             capture_output=True, text=True).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
-                           capture_output=True, text=True).stdout.strip()
+    # uncommitted changes to the code (the generated docs and figures aside)
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                            ":!docs"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
     col = DropWeightEvaluator.from_parameters(params, cells=args.cells, duration_s=args.duration)
     rz = DropWeightEvaluator.from_parameters(params, model="rz", element_size_m=args.element_size,
                                              duration_s=args.duration)

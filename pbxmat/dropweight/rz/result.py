@@ -31,8 +31,7 @@ if TYPE_CHECKING:
 
 Array = NDArray[np.float64]
 #: element fields sampled beside stress and strain (solver.SAMPLED_INFO order)
-INFO_FIELDS = ("damage", "crack_radius", "T_bulk", "crack_type", "Y_M", "lock_ratio",
-               "pressure")
+INFO_FIELDS = ("damage", "crack_radius", "T_bulk", "crack_type", "Y_M", "lock_ratio")
 ENERGY_COLUMNS = ("KE_hammer", "KE_column", "E_el_pillars", "E_sleeve", "W_ve", "W_p", "W_cr",
                   "W_friction_wall", "W_contact", "W_friction_face", "W_tablet_stress")
 
@@ -56,7 +55,8 @@ class RZResult:
     sigma, eps : (nt, nz, nr, 6) element stress [Pa] and strain [-] (Voigt: rr, tt, zz, 0, rz,
         0; tensor shear)
     fields : (nt, nz, nr) per INFO_FIELDS: damage [-], crack_radius [m], T_bulk [K],
-        crack_type [1-5], Y_M [Pa], lock_ratio [-], pressure [Pa]
+        crack_type [1-5], Y_M [Pa], lock_ratio [-] (the material's state terms, of the last
+        material update), and pressure -tr(sigma)/3 [Pa] of the sampled stress
     wall : (nt, nz + 1) per side node: p_w [Pa], tau_wall [Pa] (signed with the tablet's
         sliding), slip [m/s] (|v_z - v_sleeve|), radius [m]
     face : (nt, 2, nr + 1) top and bottom face nodes: pressure, tau_face [Pa], slip [m/s]
@@ -110,6 +110,8 @@ class RZResult:
         raw = {name: st.s_energy[:k, q].copy() for q, name in enumerate(ENERGY_COLUMNS)}
         info = st.s_info[:k].reshape(k, nz, nr, len(INFO_FIELDS))
         fields = {name: info[..., q].copy() for q, name in enumerate(INFO_FIELDS)}
+        sigma = st.s_sigma[:k].reshape(k, nz, nr, 6).copy()
+        fields["pressure"] = -sigma[..., :3].mean(axis=-1)
         face = st.s_face[:k].reshape(k, 2, nr + 1, 3)
         return cls(
             time=times,
@@ -119,7 +121,7 @@ class RZResult:
             velocity=velocity,
             contact_time=contact_end(times, force, c.releases[:c.n_releases[0]]),
             apparatus=app, r_nodes=tab.r.copy(), z_nodes=tab.z.copy(),
-            sigma=st.s_sigma[:k].reshape(k, nz, nr, 6).copy(),
+            sigma=sigma,
             eps=st.s_eps[:k].reshape(k, nz, nr, 6).copy(), fields=fields,
             wall={name: st.s_wall[:k, :, q].copy()
                   for q, name in enumerate(("p_w", "tau_wall", "slip", "radius"))},

@@ -53,8 +53,8 @@ FRICTION_FAILED, SAMPLES_FULL, NODES_NON_FINITE = 3, 4, 6
 TIME, NEXT_SAMPLE, DT_TABLET, WAVE_VERSION, STEPS, SAMPLES, ERR, ERR_TIME, ERR_WHERE = range(9)
 #: integrals: W_ve, W_p, W_cr, W_friction_wall, W_contact, W_friction_face, W_tablet_stress
 W_VE, W_P, W_CR, W_FW, W_CONTACT, W_FF, W_TS = range(7)
-#: element info fields sampled beside stress and strain (``ELEMENT_FIELDS`` of result.py)
-SAMPLED_INFO = (I_DAMAGE, I_C, I_TB, I_TYPE, I_YM, I_LOCK, I_P)
+#: element info fields sampled beside stress and strain (``INFO_FIELDS`` of result.py)
+SAMPLED_INFO = (I_DAMAGE, I_C, I_TB, I_TYPE, I_YM, I_LOCK)
 #: energy sample columns (``pbxmat.dropweight.column.ENERGY_COLUMNS`` order)
 N_ENERGY = 11
 
