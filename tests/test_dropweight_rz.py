@@ -227,3 +227,24 @@ def test_peak_pressure_at_C_converges(params):
         r = simulate_rz(params, V, element_size=h, duration=300e-6, sample_interval=1e-6)
         peaks.append(r.point_history("C", POINTS["C"], params).pressure.max())
     assert abs(peaks[1] / peaks[0] - 1) < 0.01 and abs(peaks[2] / peaks[1] - 1) < 0.01
+
+
+def test_a_failure_names_time_element_and_variable(params):
+    """The loop's error codes become one SolverError line with the time, the element (and its
+    position) and the variable."""
+    from pbxmat.dropweight.rz.material import NON_FINITE, TOO_STIFF
+    from pbxmat.dropweight.rz.model import _raise_failure
+    from pbxmat.dropweight.rz.solver import ERR, ERR_TIME, ERR_WHERE, FRICTION_FAILED, new_state
+    from pbxmat.errors import SolverError
+
+    mesh = build_mesh(Apparatus.from_params(params), 1e-3, 0.0)
+    st = new_state(mesh.n_nodes, 50, 6, 22, 2)
+    for code, words in ((NON_FINITE, ("element 12", "r = 2.5 mm", "z = 1.5 mm", "stress")),
+                        (TOO_STIFF, ("element 12", "stiffness_rate", "subcycles")),
+                        (FRICTION_FAILED, ("friction", "node velocity"))):
+        st.clock[ERR], st.clock[ERR_TIME], st.clock[ERR_WHERE] = code, 4.2e-5, 12
+        with pytest.raises(SolverError) as info:
+            _raise_failure(st, mesh)
+        message = str(info.value)
+        assert "4.2e-05 s" in message and "\n" not in message
+        assert all(w in message for w in words), message

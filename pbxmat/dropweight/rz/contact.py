@@ -41,7 +41,9 @@ class Contacts(NamedTuple):
 
     Layout: hammer_nodes (k,); base_nodes (b,); face_tab (P,) the tablet's face nodes (top face
     first), face_partner (P,) the pillar node across (-1 with rigid pillars), face_top (P,)
-    bool, face_area (P,) [m^2], face_el (P, 2) the adjacent tablet elements (-1: none);
+    bool, face_area (P,) [m^2], face_el (P, 2) the adjacent tablet elements (-1: none),
+    face_base and face_ham (P,) the index of the face node among base_nodes or hammer_nodes
+    (-1: not one; with rigid pillars the tablet's faces are those contacts);
     wall_nodes (W,) the tablet's side nodes top to bottom, wall_area (W,) [m^2], wall_el (W, 2);
     sleeve_face (S,) the sleeve's inner-face nodes by depth (empty: a rigid wall), R_wall [m],
     face0 the first sleeve-face node's reference depth [m] and face_h its spacing [m].

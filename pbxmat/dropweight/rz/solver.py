@@ -103,7 +103,7 @@ class State(NamedTuple):
     work buffer; work (n_t,), diss (n_t, 3) the last step's densities [J/m^3]; energy (4,)
     strain energy per body [J]; integrals (7,) [J]; clock (9,).  Samples (ns, ...): time;
     sigma, eps (ns, n_t, 6); info (ns, n_t, len(SAMPLED_INFO)); wall (ns, W, 4) p_w [Pa],
-    tau_wall [Pa], sliding speed [m/s], radial gap [m]; face (ns, P, 3) normal pressure,
+    tau_wall [Pa], sliding speed [m/s], current radius [m]; face (ns, P, 3) normal pressure,
     tau_face [Pa], radial sliding speed [m/s]; hammer (ns, 3) force, velocity, displacement;
     s_energy (ns, 11).
     """
