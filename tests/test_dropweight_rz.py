@@ -8,7 +8,6 @@ import pytest
 
 from pbxmat.dropweight.apparatus import Apparatus
 from pbxmat.dropweight.column import simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.rz.element import steel_forces, step_limit_factor
 from pbxmat.dropweight.rz.mesh import (
     SLEEVE,
@@ -20,6 +19,7 @@ from pbxmat.dropweight.rz.mesh import (
 )
 from pbxmat.dropweight.rz.model import simulate_rz
 from pbxmat.errors import InputError
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.parameters import load_parameters
 
 V = 4.5
@@ -140,29 +140,71 @@ def test_step_limit_bounds_the_highest_frequency(params):
     assert 1.0 < omega * dt <= 2.0
 
 
+def _uniaxial_column(E_c, rho, A, H, n, M, v0, dt, steps):
+    """The 1D lumped-mass column in uniaxial strain (modulus E_c) under the hammer, on the base,
+    by the same velocity Verlet, while the hammer stays on it: sigma_zz (steps + 1, n)."""
+    h = H / n
+    m = np.full(n + 1, rho * A * h)
+    m[[0, -1]] *= 0.5
+    m[0] += M  # the hammer merged with the top node (momentum conserved)
+    w = np.zeros(n + 1)
+    v = np.zeros(n + 1)
+    v[0] = M * v0 / m[0]
+
+    def accel(w):
+        s = E_c * np.diff(w) / h
+        f = np.zeros(n + 1)
+        f[:-1] += s * A
+        f[1:] -= s * A
+        a = f / m
+        a[-1] = 0.0  # on the base
+        return a, s
+
+    a, s = accel(w)
+    out = [s]
+    for _ in range(steps):
+        v += 0.5 * dt * a
+        w += dt * v
+        a, s = accel(w)
+        v += 0.5 * dt * a
+        out.append(s)
+    return np.array(out)
+
+
 def test_uniaxial_strain_reproduces_the_column(frictionless, monkeypatch):
     """Frictionless, rigid pillars and sleeve, elastic tablet: every element column is the 1D
-    column in uniaxial strain (the column with a rigid sleeve) at the same time step, to
-    round-off, while the hammer is in contact (after it leaves, the free tablet's side
-    releases first in 2D)."""
+    column in uniaxial strain while the hammer is on it (after it leaves, the free tablet's
+    side releases first in 2D): to round-off against the 1D lumped-mass column at the same
+    time step, and to the column's own sleeve compliance against ``simulate_column`` with a
+    sleeve of 1e14 Pa/m (about the stiffest its control matrices take; its confined modulus is
+    0.7 % below the rigid-sleeve lambda + 2 G, which moves the contact time by 0.36 % and the
+    ringing's phase by up to 4.5 % of the peak stress)."""
     p = frictionless
     h = 0.5e-3
-    rz = simulate_rz(p, V, ElasticTablet(p), element_size=h, duration=300e-6,
-                     rigid_pillars=True, rigid_sleeve=True, sample_interval=0.1e-6)
-    monkeypatch.setattr(Apparatus, "k_sleeve", property(lambda self: 1e20))
-    # the rz step on the axis element is h / (sqrt(3) c): the column at cfl 0.8 / sqrt(3)
-    col = simulate_column(p, V, ElasticTablet(p), cells=10, duration=300e-6,
-                          rigid_pillars=True, cfl=0.8 / math.sqrt(3), sample_interval=0.1e-6)
-    assert np.allclose(rz.time, col.time, rtol=1e-12, atol=0.0)
+    t = ElasticTablet(p)
+    rz = simulate_rz(p, V, t, element_size=h, duration=300e-6, rigid_pillars=True,
+                     rigid_sleeve=True, sample_interval=0.1e-6)
+    app = Apparatus.from_params(p)
+    c = math.sqrt((t.lam + 2 * t.G) / t.rho0)
+    dt = 0.8 * h / (math.sqrt(3.0) * c)  # the axis element's limit h / sqrt(3) / c at cfl 0.8
     loaded = rz.time < rz.contact_time
-    scale = np.abs(col.cells["sigma_zz"]).max()
+    steps = np.rint(rz.time[loaded] / dt).astype(int)
+    assert np.allclose(steps * dt, rz.time[loaded], rtol=1e-9, atol=0.0)
+    ref = _uniaxial_column(t.lam + 2 * t.G, t.rho0, app.area, app.H_tab, 10, app.M_hammer, V,
+                           dt, steps[-1])[steps]
+    scale = np.abs(ref).max()
     for ir in range(rz.rc.size):
-        err = np.abs(rz.sigma[loaded, :, ir, 2] - col.cells["sigma_zz"][loaded]).max()
-        assert err < 1e-6 * scale
+        assert np.abs(rz.sigma[loaded, :, ir, 2] - ref).max() < 1e-9 * scale
     assert np.abs(rz.eps[loaded][..., 0]).max() < 1e-12
+    monkeypatch.setattr(Apparatus, "k_sleeve", property(lambda self: 1e14))
+    col = simulate_column(p, V, t, cells=10, duration=300e-6, rigid_pillars=True,
+                          cfl=0.8 / math.sqrt(3), sample_interval=0.1e-6)
+    assert np.allclose(rz.time, col.time, rtol=1e-12, atol=0.0)
+    err = np.abs(rz.sigma[loaded, :, 0, 2] - col.cells["sigma_zz"][loaded]).max() / scale
     force = col.hammer["force"]
-    assert np.abs(rz.hammer["force"] - force)[loaded].max() < 1e-6 * force.max()
-    assert rz.contact_time == pytest.approx(col.contact_time, rel=1e-9)
+    err_f = np.abs(rz.hammer["force"] - force)[loaded].max() / force.max()
+    assert err < 0.06 and err_f < 0.06  # 4.5 %: the ringing's phase drifts with the modulus
+    assert rz.contact_time == pytest.approx(col.contact_time, rel=0.005)  # 0.36 % measured
 
 
 def test_elastic_arrival_times(params):
@@ -232,10 +274,10 @@ def test_peak_pressure_at_C_converges(params):
 def test_a_failure_names_time_element_and_variable(params):
     """The loop's error codes become one SolverError line with the time, the element (and its
     position) and the variable."""
-    from pbxmat.dropweight.rz.material import NON_FINITE, TOO_STIFF
     from pbxmat.dropweight.rz.model import _raise_failure
-    from pbxmat.dropweight.rz.solver import ERR, ERR_TIME, ERR_WHERE, FRICTION_FAILED, new_state
+    from pbxmat.dropweight.rz.solver import ERR, ERR_TIME, ERR_WHERE, new_state
     from pbxmat.errors import SolverError
+    from pbxmat.kernel_status import FRICTION_FAILED, NON_FINITE, TOO_STIFF
 
     mesh = build_mesh(Apparatus.from_params(params), 1e-3, 0.0)
     st = new_state(mesh.n_nodes, 50, 6, 22, 2)

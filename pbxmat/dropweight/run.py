@@ -18,7 +18,6 @@ import numpy as np
 import pandas as pd
 
 from pbxmat.dropweight.column import COLUMN_SAMPLE_INTERVAL, ColumnResult, simulate_column
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.ledger import closure_error, ledger_table
 from pbxmat.dropweight.points import (
     PointHistory,
@@ -28,6 +27,7 @@ from pbxmat.dropweight.points import (
 )
 from pbxmat.dropweight.result import DropWeightResult
 from pbxmat.errors import InputError
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.output import atomic_directory, dumps
 from pbxmat.parameters import Parameters
 from pbxmat.progress import ProgressBar

@@ -16,17 +16,8 @@ import numpy as np
 
 from pbxmat.dropweight.apparatus import Apparatus
 from pbxmat.dropweight.column import MATERIAL_EVERY, MAX_DURATION, MAX_VELOCITY, check_range
-from pbxmat.dropweight.elastic import ElasticTablet
 from pbxmat.dropweight.rz.contact import Contacts, Friction
 from pbxmat.dropweight.rz.element import KAPPA, step_limit_factor
-from pbxmat.dropweight.rz.material import (
-    MAX_SUBSTEPS,
-    NON_FINITE,
-    SUBSTEPS,
-    TOO_STIFF,
-    UPDATES,
-    material_setup,
-)
 from pbxmat.dropweight.rz.mesh import (
     ELEMENT_SIZE,
     LOWER,
@@ -43,10 +34,7 @@ from pbxmat.dropweight.rz.solver import (
     ERR,
     ERR_TIME,
     ERR_WHERE,
-    FRICTION_FAILED,
-    NODES_NON_FINITE,
     SAMPLES,
-    SAMPLES_FULL,
     STEPS,
     TIME,
     Setup,
@@ -55,10 +43,19 @@ from pbxmat.dropweight.rz.solver import (
     new_state,
     start,
 )
-from pbxmat.dropweight.tablet import ELASTIC, PBX, new_tablet, tablet_start
 from pbxmat.errors import InputError, SolverError
+from pbxmat.kernel_status import FRICTION_FAILED, NODES_NON_FINITE, SAMPLES_FULL
+from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.state import STATE_SIZE
+from pbxmat.material.update import (
+    SUBSTEPS,
+    UPDATES,
+    make_material,
+    new_points,
+    raise_update_failure,
+    start_points,
+)
 from pbxmat.parameters import Parameters
 
 #: default sampling interval of the r-z histories [s] (the points read every 1 us)
@@ -179,15 +176,13 @@ def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | Non
     clearance = float(params.apparatus.clearance)
     mesh = build_mesh(app, element_size, clearance, rigid_pillars=rigid_pillars,
                       rigid_sleeve=rigid_sleeve)
-    elastic = ElasticTablet(params) if tablet is None else tablet
-    material = MaterialModel(params)
     rho = float(params.elastic.rho0)
     n_t = mesh.tablet.conn.shape[0]
-    y0 = material.initial_state(n_t) if tablet is None else np.zeros((n_t, STATE_SIZE))
-    ps = material_setup(PBX if tablet is None else ELASTIC, material.constants,
-                        elastic.constants, int(material_every))
-    pts = new_tablet(y0)
-    tablet_start(ps, pts)
+    y0 = MaterialModel(params).initial_state(n_t) if tablet is None \
+        else np.zeros((n_t, STATE_SIZE))
+    ps = make_material(params, tablet)
+    pts = new_points(y0)
+    start_points(ps, pts)
     E, nu = app.E_st, app.nu_st
     lam_st = E * nu / ((1 + nu) * (1 - 2 * nu))
     mu_st = E / (2 * (1 + nu))
@@ -206,7 +201,8 @@ def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | Non
                rho_tab=rho, dt_steel=dt_steel, cfl=float(cfl), duration=float(duration),
                sample_interval=float(sample_interval),
                friction=Friction(fr.mu_face, fr.mu_wall, fr.m_f,
-                                 params.plasticity.alpha_p, fr.v_ref))
+                                 params.plasticity.alpha_p, fr.v_ref),
+               every=int(material_every))
     contacts = build_contacts(mesh)
     # one sample per interval at most (a step records at most one)
     samples = int(duration / sample_interval) + 3
@@ -244,12 +240,10 @@ def _raise_failure(st: State, mesh: RZMesh) -> None:
         raise SolverError("non-finite node velocity", time_s=time, point="rz mesh",
                           variable="velocity")
     e = int(st.clock[ERR_WHERE])
-    rc, zc = mesh.tablet.rc[e], mesh.tablet.zc[e]
-    where = f"rz tablet element {e} (r = {rc * 1e3:.3g} mm, z = {zc * 1e3:.3g} mm)"
-    if code == NON_FINITE:
-        raise SolverError("non-finite stress", time_s=time, point=where, variable="stress")
-    if code == TOO_STIFF:
-        raise SolverError(f"the material needs more than {MAX_SUBSTEPS} subcycles in one step "
-                          "(a runaway material rate)", time_s=time, point=where,
-                          variable="stiffness_rate")
-    raise SolverError(f"rz failure code {code:g}", time_s=time)  # pragma: no cover
+    try:
+        raise_update_failure(np.array([code, e, time]), "rz tablet element")
+    except SolverError as exc:
+        rc, zc = mesh.tablet.rc[e], mesh.tablet.zc[e]
+        raise SolverError(exc.why, time_s=exc.time_s,
+                          point=f"{exc.point} (r = {rc * 1e3:.3g} mm, z = {zc * 1e3:.3g} mm)",
+                          variable=exc.variable) from None

@@ -3,7 +3,7 @@ that runs the apparatus from its current state to a given time.
 
 Velocity Verlet on the lumped masses, as the column: half kick, drift, the contacts' position
 projection (``contact.project_positions``), the tablet elements' material update at their
-one-point strain rates (``pbxmat.dropweight.rz.material``), the element forces, the contact
+one-point strain rates (``pbxmat.material.update.advance_points``), the element forces, the contact
 forces and accelerations, the second half kick, then friction (wall and faces) and the
 projection of the wall's relative radial velocity.  dt = cfl * min over the elements of
 (their step-limit factor / longitudinal wave speed), the tablet's from the current
@@ -33,8 +33,7 @@ from pbxmat.dropweight.rz.element import (
     hourglass_rate,
     steel_forces,
 )
-from pbxmat.dropweight.rz.material import INFO_VERSION, points_step
-from pbxmat.dropweight.tablet import TabletSetup, TabletState
+from pbxmat.kernel_status import FRICTION_FAILED, NODES_NON_FINITE, SAMPLES_FULL
 from pbxmat.material.state import (
     I_A,
     I_C,
@@ -46,9 +45,8 @@ from pbxmat.material.state import (
     I_WAVE,
     I_YM,
 )
+from pbxmat.material.update import INFO_VERSION, Material, Points, advance_points
 
-#: error codes of the loop beyond the material's (1, 5): friction, sample buffer, non-finite
-FRICTION_FAILED, SAMPLES_FULL, NODES_NON_FINITE = 3, 4, 6
 #: slots of RZState.clock
 TIME, NEXT_SAMPLE, DT_TABLET, WAVE_VERSION, STEPS, SAMPLES, ERR, ERR_TIME, ERR_WHERE = range(9)
 #: integrals: W_ve, W_p, W_cr, W_friction_wall, W_contact, W_friction_face, W_tablet_stress
@@ -64,7 +62,8 @@ class Setup(NamedTuple):
     (n,) bool (r = 0: no radial motion); M hammer mass [kg]; the tablet elements t_* and the
     steel elements s_* (conn, dr, dz, rc, vol, hg, body); steel Lame constants [Pa]; kappa;
     the tablet's step-limit factors t_lim (n_t,) [m] and reference density [kg/m^3]; the steel
-    step limit [s]; cfl; duration, sample interval [s]; friction constants."""
+    step limit [s]; cfl; duration, sample interval [s]; friction constants; the material
+    update's steps per update ``every`` (``pbxmat.material.update``)."""
 
     X: np.ndarray
     m: np.ndarray
@@ -93,6 +92,7 @@ class Setup(NamedTuple):
     duration: float
     sample_interval: float
     friction: Friction
+    every: int
 
 
 class State(NamedTuple):
@@ -145,7 +145,7 @@ def new_state(n_nodes: int, n_tab: int, n_wall: int, n_face: int, samples: int) 
 
 
 @njit(cache=True)
-def _tablet_limit(cs: Setup, t: TabletState) -> float:
+def _tablet_limit(cs: Setup, t: Points) -> float:
     """min over the tablet elements of step-limit factor / wave speed [s]."""
     best = np.inf
     for e in range(cs.t_lim.size):
@@ -154,7 +154,7 @@ def _tablet_limit(cs: Setup, t: TabletState) -> float:
 
 
 @njit(cache=True)
-def _forces(cs: Setup, t: TabletState, st: State) -> None:
+def _forces(cs: Setup, t: Points, st: State) -> None:
     """Element forces f from the displacements (steel) and the tablet's stresses and hourglass
     forces; the steel strain energy per body into st.energy."""
     st.f[:] = 0.0
@@ -175,7 +175,7 @@ def _accelerations(cs: Setup, c: Contacts, st: State, time: float) -> None:
 
 
 @njit(cache=True)
-def _record(cs: Setup, c: Contacts, t: TabletState, st: State, time: float) -> None:
+def _record(cs: Setup, c: Contacts, t: Points, st: State, time: float) -> None:
     k = int(st.clock[SAMPLES])
     if k > 0 and st.s_time[k - 1] == time:
         return
@@ -223,7 +223,7 @@ def _kinetic(cs: Setup, st: State) -> float:
 
 
 @njit(cache=True)
-def start(cs: Setup, c: Contacts, ps: TabletSetup, t: TabletState, st: State,
+def start(cs: Setup, c: Contacts, ps: Material, t: Points, st: State,
           velocity: float) -> None:
     """The state at impact: the hammer at ``velocity`` [m/s] on its face (merged with the
     nodes in contact, momentum conserved; the kinetic energy lost is W_contact)."""
@@ -247,7 +247,7 @@ def start(cs: Setup, c: Contacts, ps: TabletSetup, t: TabletState, st: State,
 
 
 @njit(cache=True)
-def advance(cs: Setup, c: Contacts, ps: TabletSetup, t: TabletState, st: State,
+def advance(cs: Setup, c: Contacts, ps: Material, t: Points, st: State,
             t_stop: float) -> None:
     """Run the loop (module docstring) until ``t_stop`` or the duration [s], recording a sample
     at the first step past each multiple of the sample interval; a failure stops it with the
@@ -278,7 +278,7 @@ def advance(cs: Setup, c: Contacts, ps: TabletSetup, t: TabletState, st: State,
         # the tablet: strain rates at the half step, material update, hourglass forces
         for e in range(n_t):
             element_rate(cs.t_conn, e, cs.t_dr[e], cs.t_dz[e], cs.t_rc[e], st.v, st.D[e])
-        points_step(ps, t, st.D, dt, time, st.work, st.diss)
+        advance_points(ps, t, st.D, dt, time, cs.every, st.work, st.diss)
         if t.err[0] != 0.0:
             st.clock[ERR] = t.err[0]
             st.clock[ERR_TIME] = t.err[2]
