@@ -91,7 +91,7 @@ def wall_point_E():
     shear friction while the matrix flows; the history of the mechanics alone."""
     params = load_parameters().with_values({**PLASTIC_SLIDING, "hotspot.kappa_v": 3.0})
     run = run_dropweight(params, 4.5, cells=20, sample_interval=1e-6, with_points=False)
-    path = loading_path(extract_point_histories(run.column, params)["E"])
+    path = loading_path(extract_point_histories(run.result, params)["E"])
     result = run_points(params, {"E": path}, t_out=path.time, rtol=1e-4, hotspots=False)["E"]
     return params, result
 
@@ -192,7 +192,7 @@ def test_the_output_interval_changes_no_verdict_and_the_crack_peak_below_one_per
     spikes ignited F at 2.82 m/s, 20 cells)."""
     params = load_parameters().with_values(PLASTIC_SLIDING)
     run = run_dropweight(params, 4.5, cells=20, sample_interval=1e-6, with_points=False)
-    histories = extract_point_histories(run.column, params)
+    histories = extract_point_histories(run.result, params)
     paths = {n: loading_path(histories[n]) for n in "EFG"}
     outcome = {}
     for dt in (0.5e-6, 1e-6, 2e-6):

@@ -2,8 +2,8 @@
 in stretches, and its result.
 
 ``simulate_rz`` builds the mesh (``mesh``), the contacts (``contact``), the tablet's material
-points (``material``) and runs the compiled loop (``solver``) in stretches of 1 % of the
-duration, so that a progress callback can report the simulated time; it returns an
+points (``pbxmat.material.update``) and runs the compiled loop (``solver``) in stretches of 1 %
+of the duration, so that a progress callback can report the simulated time; it returns an
 :class:`pbxmat.dropweight.rz.result.RZResult`.
 """
 
