@@ -170,13 +170,6 @@ def model_settings(model: str, cells: int, element_size: float | None) -> dict[s
     return {"model": model, "element_size_m": options["element_size"]}
 
 
-def settings_label(settings: dict[str, Any]) -> str:
-    """"cells 40" or "rz, elements 0.5 mm" (titles and printed blocks)."""
-    from criteria.dropweight import settings_text
-
-    return settings_text(settings)
-
-
 def _evaluator_settings(settings: dict[str, Any]) -> dict[str, Any]:
     """The evaluators' keywords of ``model_settings``: model and element_size_m."""
     return {"model": settings["model"], "element_size_m": settings.get("element_size_m")}
@@ -701,6 +694,7 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
     from criteria.campaign.run import ShotEvaluator, run_campaign
     from criteria.campaign.scatter import load_scatter
     from criteria.campaign.summary import campaign_summary, summary_text
+    from criteria.dropweight import settings_text
     from criteria.energy import STANDARD_GRAVITY as G
     from criteria.executor import check_scheduler, open_executor
     from pbxmat.dropweight.run import load_kernels
@@ -733,7 +727,7 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
         table = precision_table(per_replicate)
         summary["precision"] = table.to_dict("records")
     title = (f"{design}, {shots} shots, seed {seed} (replicate 0 of {replicates}); "
-             f"{settings_label(settings)}, {duration * 1e6:g} us")
+             f"{settings_text(settings)}, {duration * 1e6:g} us")
     write_outputs(out_dir, campaign, summary, plan, title, per_replicate, table, G,
                   overwrite=overwrite)
     click.echo(dumps(summary) if as_json else summary_text(summary))
