@@ -1,7 +1,9 @@
-"""Reduced-order 1D-axisymmetric drop-weight model (docs/model.md section 9) and its energy ledger
-(section 10): a rigid hammer, elastic steel pillars, a tablet column of material cells inside an
-elastic guide sleeve, and the monitored points A-G whose histories feed the single-element driver.
-See docs/dropweight.md.
+"""The drop-weight models and their energy ledger (docs/model.md sections 9, 9.1, 10): the
+reduced-order 1D-axisymmetric column (a rigid hammer, elastic steel pillars, a tablet column of
+material cells inside an elastic guide sleeve) and the 2D axisymmetric r-z model
+(``pbxmat.dropweight.rz``), both behind one result contract (``result.DropWeightResult``), and
+the monitored points A-G whose histories feed the single-element driver.  See
+docs/dropweight.md and docs/rz.md.
 
 The names below are imported on first use, so that a light submodule (``limits``) does not
 load the whole model.
@@ -15,6 +17,7 @@ _SOURCES = {
     "Apparatus": "apparatus",
     "ColumnResult": "column",
     "simulate_column": "column",
+    "DropWeightResult": "result",
     "ElasticTablet": "pbxmat.material.elastic",
     "POINTS": "points",
     "PointHistory": "points",
