@@ -7,16 +7,15 @@ parallel (k = 2: trisection) and keeps the sub-interval where the verdict first 
 "ignited" from below, so the bracket shrinks (k + 1)-fold per round in the time of one
 evaluation.  The result depends only on the verdicts, never on which worker finished first.
 
-The given ends are evaluated only when the search needs them.  The first round evaluates interior
-points only: when their verdicts differ, the bracket already lies between a non-igniting and an
-igniting velocity and neither end is ever run.  Otherwise the end the bracket still leans on is
-evaluated in the next round, beside k - 1 interior points, and the search stops with the bracket
-error if ``low`` ignites or ``high`` does not.  Under the monotone verdict that bisection assumes
-this gives the same errors as evaluating both ends first (one round later), and never more
-rounds.  When the first round brackets the threshold it gives the same final bracket in one
-round fewer (the shipped defaults: 10 evaluations in 5 rounds instead of 12 in 6); otherwise the
-second round cuts the bracket k-fold instead of (k + 1)-fold and ends in another bracket
-within the same tolerance.
+The given ends are evaluated only when no interior verdict stands in for them.  Every round
+evaluates interior points while the bracket is wider than ``tol``; once it is within ``tol``, an
+end it still leans on unevaluated is evaluated, and the search stops with the bracket error if
+``low`` ignites or ``high`` does not.  When the interior verdicts are of both kinds (the
+threshold lies inside the bracket, as it should) no end is ever run: the shipped defaults make
+10 evaluations in 5 rounds of two, 8 with one worker.  Under the monotone verdict that bisection
+assumes this gives the same final bracket and the same errors as evaluating both ends first; a
+bracket that does not hold is found only at the end of the search instead of in its second
+round (its bracket error then costs a whole search).
 """
 
 from __future__ import annotations
@@ -57,6 +56,10 @@ class Evaluation:
         Its hot-spot mechanism (crack, void or wall).
     payload : dict
         Anything else the caller wants to keep with the evaluation (not compared).
+    margin : float or None
+        Ignition margin (``criteria.margin``): > 0 when ignited, <= 0 when not, continuous on
+        each side of the threshold; None when unknown.  Reported, not used to place
+        velocities (docs/validation.md, "The margin and where the search evaluates").
     """
 
     velocity_m_s: float
@@ -65,13 +68,16 @@ class Evaluation:
     first_ignition_point: str | None = None
     mechanism: str | None = None
     payload: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    margin: float | None = field(default=None, compare=False)
 
     @classmethod
     def from_verdict(cls, velocity_m_s: float, verdict: TabletVerdict,
-                     payload: dict[str, Any] | None = None) -> Evaluation:
+                     payload: dict[str, Any] | None = None,
+                     margin: float | None = None) -> Evaluation:
         """The evaluation of a :class:`criteria.verdict.TabletVerdict` at ``velocity_m_s`` [m/s]."""
         return cls(velocity_m_s, verdict.ignited, verdict.ignition_time_s,
-                   verdict.first_ignition_point, verdict.mechanism, dict(payload or {}))
+                   verdict.first_ignition_point, verdict.mechanism, dict(payload or {}),
+                   margin)
 
     def describe(self) -> str:
         """One line: 'ignites (first at F, 81 us)' or 'does not ignite'."""
@@ -84,10 +90,11 @@ class Evaluation:
         return "ignites" + (f" ({', '.join(where)})" if where else "")
 
     def as_summary(self) -> dict[str, Any]:
-        """JSON-ready record: velocity, verdict, ignition time, point and mechanism."""
+        """JSON-ready record: velocity, verdict, ignition time, point, mechanism and margin."""
         return {"velocity_m_s": self.velocity_m_s, "ignited": self.ignited,
                 "ignition_time_s": self.ignition_time_s,
-                "first_ignition_point": self.first_ignition_point, "mechanism": self.mechanism}
+                "first_ignition_point": self.first_ignition_point, "mechanism": self.mechanism,
+                "margin": self.margin}
 
 
 @dataclass(frozen=True)
@@ -150,14 +157,13 @@ class CriticalVelocityResult:
 
 
 def planned_evaluations(low: float, high: float, tol: float, workers: int = 1) -> int:
-    """Most evaluations a search from a clean cache makes (the progress bar's first total).
+    """Most evaluations a search from a clean cache makes with evenly spaced rounds (the
+    progress bar's first total).
 
-    The count repeats the search's own interval arithmetic (no logarithm rounding) for the case
-    in which the first round leaves one end of the bracket unevaluated, so that the second round
-    evaluates it beside ``workers - 1`` interior points.  With one worker that is every search
-    (ceil(log2((high - low) / tol)) midpoints and one end); with k > 1 workers a first round
-    whose verdicts differ saves that round's end and the search makes k ceil(log_(k+1)((high -
-    low) / tol)) evaluations.
+    The count repeats the search's own interval arithmetic (no logarithm rounding): rounds of
+    ``workers`` interior points until the bracket is within ``tol``, then the one end that no
+    interior verdict stood in for (every interior point ignited, or none did).  A search whose
+    interior verdicts bracket the threshold makes one evaluation fewer.
 
     Parameters
     ----------
@@ -170,29 +176,25 @@ def planned_evaluations(low: float, high: float, tol: float, workers: int = 1) -
     -------
     int
     """
-    return _remaining_evaluations(high - low, tol, workers, unevaluated_ends=2, started=False)
+    return _remaining_evaluations(high - low, tol, workers, unevaluated_ends=2)
 
 
-def _round_plan(width: float, tol: float, workers: int, unevaluated_ends: int,
-                started: bool) -> tuple[int, int]:
-    """(ends, interior points) of the next round: the first round evaluates interior points
-    only unless the bracket is already within ``tol``; later rounds evaluate the ends not yet
-    known first."""
-    ends = unevaluated_ends if (started or width <= tol) else 0
-    interior = max(workers - ends, 0) if width > tol else 0
-    return ends, interior
+def _round_plan(width: float, tol: float, workers: int, unevaluated_ends: int
+                ) -> tuple[int, int]:
+    """(ends, interior points) of the next round: interior points only while the bracket is
+    wider than ``tol``, then the ends not yet known (the module docstring)."""
+    if width > tol:
+        return 0, workers
+    return unevaluated_ends, 0
 
 
-def _remaining_evaluations(width: float, tol: float, workers: int, unevaluated_ends: int,
-                           started: bool) -> int:
+def _remaining_evaluations(width: float, tol: float, workers: int, unevaluated_ends: int) -> int:
     count = 0
-    while width > tol or unevaluated_ends:
-        ends, interior = _round_plan(width, tol, workers, unevaluated_ends, started)
-        count += ends + interior
-        width /= interior + 1
-        unevaluated_ends = 0 if ends else min(unevaluated_ends, 1)
-        started = True
-    return count
+    while width > tol:
+        count += workers
+        width /= workers + 1
+        unevaluated_ends = min(unevaluated_ends, 1)  # a round's verdicts stand in for one end
+    return count + unevaluated_ends
 
 
 #: the finest bracket width a search accepts [m/s]: far below the spread of any drop-weight
@@ -298,13 +300,12 @@ def critical_velocity(
     # the bracket's ends: their evaluations, None for a given end not evaluated yet
     ev_low: Evaluation | None = None
     ev_high: Evaluation | None = None
-    started = False
     try:
         with (open_executor(None, workers) if executor is None
               else nullcontext(executor)) as runner:
             while high - low > tol or ev_low is None or ev_high is None:
                 unknown = [v for v, ev in ((low, ev_low), (high, ev_high)) if ev is None]
-                n_ends, n_in = _round_plan(high - low, tol, workers, len(unknown), started)
+                n_ends, n_in = _round_plan(high - low, tol, workers, len(unknown))
                 step = (high - low) / (n_in + 1)
                 interior = [low + i * step for i in range(1, n_in + 1)]
                 results = run(unknown[:n_ends] + interior)
@@ -323,8 +324,7 @@ def critical_velocity(
                 j = next(i for i in range(1, len(row)) if row[i] is None or row[i].ignited)
                 ev_low, ev_high, low, high = row[j - 1], row[j], at[j - 1], at[j]
                 bar.total = bar.done + _remaining_evaluations(
-                    high - low, tol, workers, (ev_low is None) + (ev_high is None), True)
-                started = True
+                    high - low, tol, workers, (ev_low is None) + (ev_high is None))
     finally:
         bar.close()
 

@@ -33,11 +33,16 @@ from pbxmat.errors import InputError
 def shipped_file(name: str) -> Path:
     """A file of the shipped data (the repository's data/ folder, installed as the package
     ``pbxmat.data``), wherever pbxmat is installed, e.g. ``shipped_file("pbx_hmx95.toml")``;
-    in a checkout used without installing, its data/ folder."""
+    in a checkout (pbxmat/ beside data/ and pyproject.toml), that checkout's data/ folder, so
+    that a second checkout on the path is not served the data of the one installed in
+    editable mode."""
+    root = Path(__file__).resolve().parents[1]
+    if (root / "pyproject.toml").is_file() and (root / "data" / name).is_file():
+        return root / "data" / name
     try:
         return Path(str(files("pbxmat.data").joinpath(name)))
-    except ModuleNotFoundError:  # not installed: pbxmat/ beside data/ in the checkout
-        return Path(__file__).resolve().parents[1] / "data" / name
+    except ModuleNotFoundError:  # not installed, and not a file of the checkout either
+        return root / "data" / name
 
 
 DEFAULT_PARAMETER_FILE = shipped_file("pbx_hmx95.toml")
@@ -175,8 +180,13 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "hotspot": {
         "T_m": Field("K", lo=200.0, hi=2000.0, doc="melting temperature"),
         "L_f": _nonneg("J/kg", 1e7, "latent heat of melting (bound: above any solid's)"),
-        "kappa_v": _nonneg("1", 100.0, "sliding-velocity factor: 1/phi, phi the active "
-                                       "fraction of the crack population (bound: phi >= 1 %)"),
+        "kappa_v": Field("1", lo=1.0, hi=100.0,
+                         doc="sliding-velocity factor of the elastic slip: 1/phi, phi the active "
+                             "fraction of the crack population (bounds: 1 % <= phi <= 1)"),
+        "beta_p": _nonneg("1", 10.0, "factor of the crack-face sliding from the matrix's plastic "
+                                     "shear, v_c,p = beta_p 2 c sqrt(3) eps_p_dot (0: off)"),
+        "a_p": Field("1", lo=0.0, lo_open=True, hi=1.0,
+                     doc="active share of the cracks that carry the plastic sliding"),
         "eta_melt": _nonneg("Pa s", VISCOSITY_MAX, "melt viscosity"),
         "l_melt": _pos("m", MICRO_LENGTH_MAX, "melt layer width"),
         "b0": _pos("m", MICRO_LENGTH_MAX, "void cell outer radius"),
@@ -190,6 +200,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "H_tab": _pos("m", LENGTH_MAX, "tablet height"),
         "H_pillar": _pos("m", APPARATUS_LENGTH_MAX, "striking-pillar height"),
         "R_sleeve_out": _pos("m", APPARATUS_LENGTH_MAX, "guide-sleeve outer radius"),
+        "H_sleeve": _pos("m", APPARATUS_LENGTH_MAX, "guide-sleeve height (the r-z model)"),
         "clearance": Field("m", lo=0.0, hi=1e-3,
                            doc="radial sleeve-tablet clearance (bound: 5 % of the tablet radius)"),
     },
@@ -413,6 +424,10 @@ def _validate(entries: Mapping[str, Mapping[str, Mapping[str, Any]]], origin: st
         if section not in entries:
             errors.append(f"{origin}: missing section [{section}]")
             continue
+        if not isinstance(entries[section], Mapping):
+            errors.append(f"{origin}: [{section}] must be a table of entries "
+                          "{ value, unit, source }")
+            continue
         out[section] = {}
         for key, field in fields.items():
             dotted = f"{section}.{key}"
@@ -507,6 +522,8 @@ def load_parameters(path: str | Path | None = None,
     file = Path(path) if path is not None else DEFAULT_PARAMETER_FILE
     raw = read_toml_file(file, "parameter file")
     meta = raw.pop("meta", {})
+    if not isinstance(meta, Mapping):
+        raise InputError(f"{file.name}: [meta] must be a table (name, description)")
     params = Parameters(_validate(raw, origin=str(file.name)), meta, file)
     if isinstance(overrides, Mapping):
         pairs = dict(overrides)

@@ -201,7 +201,8 @@ def test_batched_jacobian_is_the_block_diagonal_derivative(params):
     sol = integrate(model, paths, t)
     size = model.layout.size
     rhs = _BatchRHS(model, paths, np.zeros(2, dtype=bool), 1e-6,
-                    typical=model.absolute_tolerance(scale=1e6), names=["a", "b"])
+                    typical=model.absolute_tolerance(scale=1e6), f_c_slack=1e-10,
+                    names=["a", "b"])
     y = sol.y[:, -1].ravel()
     f0 = np.empty_like(y)
     rhs(t[-1], y, f0)

@@ -7,10 +7,14 @@ impact velocity v = sqrt(2 g h) of its drop height h, on the parameter set of it
 
 Samples: replicate r, shot j uses row r * shots + j of ``Scatter.sample(replicates * shots,
 seed)``, so a seed fixes every sample, and the first n shots of a campaign are the campaign of n
-shots.  Sequential designs (bruceton, neyer, langlie) run their shots one after the other inside
-one worker, their replicates in parallel through a :class:`criteria.executor.Executor`; the grid
-sends every shot of every replicate to the executor at once.  Results come back in input order,
-so the campaign is the same whichever executor ran it.
+shots.  Every shot is one task of a :class:`criteria.executor.Executor` (so a journal keeps each
+one as it finishes, :mod:`pbxmat.journal`): the grid sends every shot of every replicate at
+once; a sequential design (bruceton, neyer, langlie) places each replicate's next shot from its
+own shots so far, so its replicates advance in rounds, the next shot of every replicate still
+running in one round; workers left over in a round run ahead (:func:`run_series`: a replicate's
+next shot and the ones that would follow it on guessed verdicts, kept up to the first guess that
+fails: the same shots in fewer rounds).  Results come back in input order, so the campaign is
+the same whichever executor ran it.
 
 A shot whose evaluation fails in a solver is recorded with the solver's message; in a sequential
 design it ends its replicate (the next height depends on it), in a grid it is left out of the
@@ -32,7 +36,6 @@ from criteria.campaign.scatter import Scatter
 from criteria.critical_velocity import Evaluation
 from criteria.energy import STANDARD_GRAVITY
 from criteria.executor import Executor
-from pbxmat.errors import SolverError
 from pbxmat.parameters import Parameters
 
 
@@ -110,6 +113,8 @@ class ShotEvaluator:
         Tablet cells of the column.
     duration_s : float
         Simulated time [s].
+    model : str
+        "column" or "rz"; element_size_m : the r-z model's element size [m] (None: 0.5e-3).
     g : float
         Gravity of v = sqrt(2 g h) [m/s^2].
     """
@@ -118,13 +123,17 @@ class ShotEvaluator:
     cells: int = 40
     duration_s: float = 300e-6
     g: float = STANDARD_GRAVITY
+    model: str = "column"
+    element_size_m: float | None = None
 
     def __call__(self, shot: ShotInput) -> Evaluation:
         from criteria.dropweight import DropWeightEvaluator
 
         params = self.params.with_values(dict(shot.values))
         evaluate = DropWeightEvaluator.from_parameters(params, cells=self.cells,
-                                                       duration_s=self.duration_s)
+                                                       duration_s=self.duration_s,
+                                                       model=self.model,
+                                                       element_size_m=self.element_size_m)
         ev = evaluate(shot.velocity_m_s(self.g))
         return Evaluation(ev.velocity_m_s, ev.ignited, ev.ignition_time_s,
                           ev.first_ignition_point, ev.mechanism)  # without the point records
@@ -140,41 +149,82 @@ def _shot(replicate: int, j: int, given: ShotInput, ev: Evaluation | None, error
                 mechanism=None if ev is None else ev.mechanism, error=error)
 
 
-def run_sequence(design: Any, evaluate: Callable[[ShotInput], Evaluation], replicate: int,
-                 samples: Sequence[tuple[tuple[str, float], ...]], g: float = STANDARD_GRAVITY,
-                 on_shot: Callable[[Shot], None] | None = None) -> list[Shot]:
-    """The shots of one sequential replicate: ``design.next_level`` of the shots so far, the
-    next sample, one evaluation; stops after ``len(samples)`` shots or at a solver failure."""
-    levels: list[float] = []
-    goes: list[bool] = []
-    shots: list[Shot] = []
-    for j, values in enumerate(samples):
-        given = ShotInput(design.next_level(levels, goes), values)
-        try:
-            shot = _shot(replicate, j, given, evaluate(given), None, g)
-        except SolverError as exc:
-            shot = _shot(replicate, j, given, None, str(exc), g)
-        shots.append(shot)
-        if on_shot is not None:
-            on_shot(shot)
-        if shot.go is None:
-            break
-        levels.append(given.level)
-        goes.append(shot.go)
-    return shots
+def guess_go(levels: Sequence[float], goes: Sequence[bool], level: float) -> bool:
+    """A guess of the verdict of the next shot at ``level`` for running ahead
+    (:func:`run_series`): go above the mean of the levels so far, no go below it; at
+    the mean the opposite of the last verdict (an up-and-down series alternates near H50);
+    go for a first shot."""
+    if not levels:
+        return True
+    mean = float(np.mean(levels))
+    if level != mean:
+        return level > mean
+    return not goes[-1]
 
 
-@dataclass(frozen=True)
-class SequentialReplicate:
-    """Picklable ``run(item)`` of one replicate for the executor: item = (replicate, samples)."""
+def guessed_levels(design: Any, levels: Sequence[float], goes: Sequence[bool],
+                   n: int) -> list[float]:
+    """The levels of a sequential design's next ``n`` shots after the shots (levels, goes)
+    so far, if every one of them answers as :func:`guess_go` says (the first is the design's
+    next level whatever the answers)."""
+    path_levels, path_goes, out = list(levels), list(goes), []
+    for _ in range(n):
+        x = design.next_level(path_levels, path_goes)
+        out.append(x)
+        path_goes.append(guess_go(path_levels, path_goes, x))
+        path_levels.append(x)
+    return out
 
-    design: Any
-    evaluate: Callable[[ShotInput], Evaluation]
-    g: float = STANDARD_GRAVITY
 
-    def __call__(self, item: tuple[int, Sequence[tuple[tuple[str, float], ...]]]) -> list[Shot]:
-        replicate, samples = item
-        return run_sequence(self.design, self.evaluate, replicate, samples, self.g)
+def _levels(series: Sequence[Shot]) -> tuple[list[float], list[bool]]:
+    return [s.level for s in series], [bool(s.go) for s in series]
+
+
+def run_series(design: Any, evaluate: Callable[[ShotInput], Evaluation],
+               samples: Sequence[Sequence[tuple[tuple[str, float], ...]]], executor: Executor,
+               g: float = STANDARD_GRAVITY,
+               progress: Callable[[int], None] | None = None) -> list[list[Shot]]:
+    """The shots of sequential replicates (samples[r] the samples of replicate r), in rounds.
+
+    Each round sends the next shot of every replicate still running and, while the executor's
+    workers are not all busy, the shots that would follow each one if every verdict went as
+    :func:`guess_go` says; a replicate keeps its shots up to the first whose level its actual
+    verdicts do not lead to (the shot's sample and level are then those of the one-by-one
+    series, so its result is too).  The same shots as one after the other, bit for bit, in fewer
+    rounds; a failed guess costs only a worker's time.  A solver failure ends its replicate (the
+    next level would depend on it).
+    """
+    series: list[list[Shot]] = [[] for _ in samples]
+    running = [r for r, rows in enumerate(samples) if rows]
+    while running:
+        # the workers shared out among the replicates, the first ones getting the remainder
+        share, extra = divmod(executor.workers, len(running))
+        items: list[ShotInput] = []
+        owners: list[int] = []
+        for i, r in enumerate(running):
+            done = len(series[r])
+            ahead = max(1, share + (i < extra))
+            for k, x in enumerate(guessed_levels(design, *_levels(series[r]),
+                                                 min(ahead, len(samples[r]) - done))):
+                items.append(ShotInput(x, samples[r][done + k]))
+                owners.append(r)
+        held: set[int] = set()
+        for r, given, outcome in zip(owners, items, executor.outcomes(evaluate, items),
+                                     strict=True):
+            if r in held:
+                continue
+            if given.level != design.next_level(*_levels(series[r])):
+                held.add(r)  # a guess failed: this shot is not the series' next one
+                continue
+            shot = _shot(r, len(series[r]), given, outcome.value, outcome.error, g)
+            series[r].append(shot)
+            if progress is not None:
+                progress(1)
+            if shot.go is None:
+                held.add(r)
+        running = [r for r in running
+                   if len(series[r]) < len(samples[r]) and series[r][-1].go is not None]
+    return series
 
 
 @dataclass(frozen=True)
@@ -232,27 +282,20 @@ def run_campaign(design: Any, evaluate: Callable[[ShotInput], Evaluation], scatt
     CampaignShots
     """
     samples = sample_rows(scatter, replicates, shots, seed)
-    out: list[Shot] = []
     if isinstance(design, Grid):
         schedule = design.schedule()
         items = [ShotInput(schedule[j], samples[r][j]) for r in range(replicates)
                  for j in range(shots)]
+        out = []
         for k, outcome in enumerate(executor.outcomes(evaluate, items)):
             r, j = divmod(k, shots)
             out.append(_shot(r, j, items[k], outcome.value, outcome.error, g))
             if progress is not None:
                 progress(1)
-    elif replicates == 1 or executor.kind == "serial":
-        for r in range(replicates):  # shot by shot in this process: progress at every shot
-            out += run_sequence(design, evaluate, r, samples[r], g,
-                                on_shot=None if progress is None else lambda _s: progress(1))
-    else:
-        work = SequentialReplicate(design, evaluate, g)
-        for got in executor.imap(work, list(enumerate(samples))):
-            out += got
-            if progress is not None:
-                progress(len(got))
-    return CampaignShots(tuple(out), replicates, shots)
+        return CampaignShots(tuple(out), replicates, shots)
+    series = run_series(design, evaluate, [samples[r][:shots] for r in range(replicates)],
+                        executor, g, progress)
+    return CampaignShots(tuple(s for shots_of in series for s in shots_of), replicates, shots)
 
 
 def replicate_series(campaign: CampaignShots, replicate: int,

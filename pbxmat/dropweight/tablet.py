@@ -40,6 +40,7 @@ from pbxmat.material.update import (
     IMPLICIT,
     MACRO_OPEN,
     PBX,
+    RUNTIME_FALSE,
     Material,
     Points,
     all_finite,
@@ -126,7 +127,7 @@ def _solve(m: Material, y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarr
     """The iterating mixed-control solve (exact for the elastic tablet): D in place, the rates
     info and the state rate there; a ``pbxmat.kernel_status`` code."""
     if m.kind == PBX:
-        return solve_point(y, D, a, b, g_dot, g_dot, -1.0, False, m.K, info, ydot)[0]
+        return solve_point(y, D, a, b, g_dot, g_dot, -1.0, RUNTIME_FALSE[0], m.K, info, ydot)[0]
     return elastic_solve(y, D, a, b, g_dot, m.Ke, info, ydot)
 
 
@@ -181,8 +182,8 @@ def _cell_rate(s: TabletSetup, y: np.ndarray, sigma: np.ndarray, eps: np.ndarray
     status = _branch_rate(s, y, sigma, eps, D, eps_zz, dt, pressing, one_pass, terms, prior, D1,
                           info1, ydot)
     if status == OK and _contradicted(s, pressing, y[S_STRAIN] + dt * ydot[S_STRAIN]):
-        status = _branch_rate(s, y, sigma, eps, D, eps_zz, dt, not pressing, False, terms,
-                              prior, D1, info1, ydot)
+        status = _branch_rate(s, y, sigma, eps, D, eps_zz, dt, not pressing, RUNTIME_FALSE[0],
+                              terms, prior, D1, info1, ydot)
     return status
 
 
@@ -233,8 +234,8 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
             diss[i] = 0.0
             for j in range(k):
                 target = start + (j + 1) / k * (eps_zz[i] - start)
-                status = _cell_rate(s, y, sig, eps, Dc, target, dt / k, False, p.terms[i],
-                                    p.info[i], D1[i], info1[i], ydot)
+                status = _cell_rate(s, y, sig, eps, Dc, target, dt / k, RUNTIME_FALSE[0],
+                                    p.terms[i], p.info[i], D1[i], info1[i], ydot)
                 if status:
                     fail(p, status, i, time)
                     return

@@ -182,12 +182,19 @@ def new_points(y0: np.ndarray) -> Points:
         m_elapsed=np.zeros(1), err=np.zeros(3))
 
 
+#: False as a run-time value (an array element) for the kernels' flags: numba compiles a kernel
+#: apart for each literal argument, so a literal False would compile the material's state
+#: terms, the point solve and the cell update a second time beside the points' own, non-literal,
+#: flags
+RUNTIME_FALSE = np.zeros(1, np.bool_)
+
+
 # -- the kinds' kernels ------------------------------------------------------------------------
 @njit(cache=True)
 def terms_of(m: Material, y: np.ndarray, info: np.ndarray) -> None:
     """The state terms of y into info (``state_terms`` of the kind; not burning)."""
     if m.kind == PBX:
-        state_terms(y, False, m.K, info)
+        state_terms(y, RUNTIME_FALSE[0], m.K, info)
     else:
         elastic_state_terms(y, m.Ke, info)
 

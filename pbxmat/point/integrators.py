@@ -61,12 +61,17 @@ class MechanicsSolution:
     t : (n_out,) [s]; y : (n_points, n_out, size); D : (n_points, n_out, 6) strain rate [1/s]
     stats : nfev (right-hand-side calls), njev (Jacobian evaluations, CVODE only), steps
     (explicit only), wall_time_s, method, rtol / dt
+    t_steps, y_steps : with ``integrate(record_steps=True)`` and CVODE, the times (n_steps,)
+    [s] and states (n_points, n_steps, size) at the end of every internal step, and at every
+    stop and output; else None
     """
 
     t: np.ndarray
     y: np.ndarray
     D: np.ndarray
     stats: dict = field(default_factory=dict)
+    t_steps: np.ndarray | None = None
+    y_steps: np.ndarray | None = None
 
 
 @njit(cache=True)
@@ -83,19 +88,18 @@ def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction:
 
 
 @njit(cache=True)
-def range_violation(y: np.ndarray, f_min: float) -> int:
+def range_violation(y: np.ndarray, f_c_slack: float) -> int:
     """The first slot of the state y (STATE_SIZE,) outside the range the model is defined in
-    (docs/model.md sections 1-6: T_b, c and rho positive, f_c < 1, and f_c above -f_min: the
-    collapse stops at the floor f_min, and an integrator may carry the porosity a little past
-    it, within its tolerance; beyond f_min below zero that is no longer such an excursion), or
-    -1."""
+    (docs/model.md sections 1-6: T_b, c and rho positive, 0 <= f_c < 1, f_c allowed to undershoot
+    0 by the integration's own absolute tolerance ``f_c_slack``: a dense matrix at f_c = 0
+    carries round-off of the corrector's linear solves, about 1e-21), or -1."""
     if not y[S_TB] > 0.0:
         return S_TB
     if not y[S_C] > 0.0:
         return S_C
     if not y[S_RHO] > 0.0:
         return S_RHO
-    if not -f_min <= y[S_FC] < 1.0:
+    if not -f_c_slack <= y[S_FC] < 1.0:
         return S_FC
     return -1
 
@@ -104,23 +108,28 @@ def range_violation(y: np.ndarray, f_min: float) -> int:
 def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.ndarray,
                 A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                 burning: np.ndarray, K: MaterialConstants, D: np.ndarray, info: np.ndarray,
-                g: np.ndarray, g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
+                g: np.ndarray, g_dot: np.ndarray,
+                f_c_slack: float) -> tuple[int, int, int, float, float]:
     """Right-hand side yp at time t [s] of n points (flat vectors of n * STATE_SIZE) on their
     paths (``imposed_values`` with ``left``, into the scratch g, g_dot (n, 6)): each point's
     control solved from its last strain rate D (n, 6), updated in place; ``info``
     (n, INFO_SIZE) gets the points' derived quantities.  A trial state outside the model's range
-    (``range_violation``) gets not-a-number rates: CVODE then fails its Newton iteration and
-    retries with a shorter step, instead of solving the control at a state the model is not
-    defined at (a crack radius below zero, whose damage has no meaning).
+    (``range_violation`` with ``f_c_slack``) gets not-a-number rates: CVODE then fails its Newton
+    iteration and retries with a shorter step, instead of solving the control at a state the
+    model is not defined at (a crack radius below zero, whose damage has no meaning).
     Returns the first failed point (or -1), its status and component, as
     ``pbxmat.point.control.solve_rows``."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     gi = np.empty(6)
     gdi = np.empty(6)
+    # each point's state copied out of CVODE's read-only vector: the point solve and the
+    # material kernels then see writable arrays only, as from the Jacobian and the column, and
+    # are compiled once instead of once more for read-only ones
+    yi = np.empty(size)
     for i in range(D.shape[0]):
-        yi = y[i * size:(i + 1) * size]
-        if range_violation(yi, K.f_min) >= 0:
+        yi[:] = y[i * size:(i + 1) * size]
+        if range_violation(yi, f_c_slack) >= 0:
             yp[i * size:(i + 1) * size] = np.nan
             continue
         _traction_targets(yi, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
@@ -136,7 +145,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                    A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                    burning: np.ndarray, K: MaterialConstants, D: np.ndarray,
                    typical: np.ndarray, increment: float, g: np.ndarray,
-                   g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
+                   g_dot: np.ndarray, f_c_slack: float) -> tuple[int, int, int, float, float]:
     """Block-diagonal difference-quotient Jacobian JJ[i, j] = dyp_i / dy_j of ``batch_rates``.
 
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
@@ -155,7 +164,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     Dj = np.empty(6)
     for i in range(D.shape[0]):
         yi = y[i * size:(i + 1) * size]
-        if range_violation(yi, K.f_min) >= 0:
+        if range_violation(yi, f_c_slack) >= 0:
             JJ[i * size:(i + 1) * size, i * size:(i + 1) * size] = np.nan
             continue
         yj = yi.copy()
@@ -164,7 +173,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
             if j >= 0:
                 h = increment * max(abs(yi[j]), typical[j])
                 yj[j] = yi[j] + h
-                if range_violation(yj, K.f_min) >= 0:  # difference backward at the boundary
+                if range_violation(yj, f_c_slack) >= 0:  # difference backward at the boundary
                     h = -h
                     yj[j] = yi[j] + h
             _traction_targets(yj, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
@@ -185,7 +194,8 @@ class _BatchRHS:
     compiled kernels ``batch_rates`` and ``batch_jacobian``."""
 
     def __init__(self, model: MaterialModel, paths: list[LoadingPath], burning: np.ndarray,
-                 drift_time: float, typical: np.ndarray, names: list[str] | None = None) -> None:
+                 drift_time: float, typical: np.ndarray, f_c_slack: float,
+                 names: list[str] | None = None) -> None:
         self.model = model
         self.constants = model.constants
         self.n = len(paths)
@@ -209,10 +219,10 @@ class _BatchRHS:
         self.paths = PathBatch(paths).arrays
         g, g_dot = np.empty((self.n, 6)), np.empty((self.n, 6))  # the kernels' scratch
         self._rate_args = (self.a, self.b, self.traction, self.drift_time, self.burning,
-                           self.constants, self.D, self.info, g, g_dot)
+                           self.constants, self.D, self.info, g, g_dot, f_c_slack)
         self._jacobian_args = (self.a, self.b, self.traction, self.drift_time, self.burning,
                                self.constants, self.D, self.typical, JACOBIAN_INCREMENT, g,
-                               g_dot)
+                               g_dot, f_c_slack)
         # the kernels specialised to CVODE's arguments (its state read-only, the output and
         # the Jacobian writable), skipping numba's type dispatch on every call
         state = cvode_state(self.n * self.size)
@@ -233,9 +243,10 @@ class _BatchRHS:
     def evaluate(self, t: float, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, Info]:
         """Strain rates (n, 6), state rates (n, size) and derived quantities at (t, y)."""
         yp = np.empty(self.n * self.size)
-        row, status, comp, res, rel = batch_rates(t, self._left(t), self.paths,
-                                                  np.ascontiguousarray(y, dtype=float), yp,
-                                                  *self._rate_args)
+        state = np.array(y, dtype=float)  # read-only, as CVODE passes it: one specialisation
+        state.setflags(write=False)
+        row, status, comp, res, rel = self._cvode_rates(t, self._left(t), self.paths, state, yp,
+                                                        *self._rate_args)
         if row >= 0:
             self._raise(t, row, status, comp, res, rel)
         return self.D.copy(), yp.reshape(self.n, self.size), Info(self.info.copy())
@@ -273,9 +284,12 @@ def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str
 MAX_STRAIN = 2.0
 
 
-def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str]) -> None:
+def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str],
+                      f_c_slack: float) -> None:
+    """States outside the model's range (``range_violation``, f_c allowed ``f_c_slack`` below
+    zero) raise a SolverError."""
     for i in range(Y.shape[0]):
-        slot = range_violation(Y[i], model.constants.f_min)
+        slot = range_violation(Y[i], f_c_slack)
         if slot >= 0:
             var = model.layout.names_of_index()[slot]
             raise SolverError(f"{var} = {Y[i, slot]:.6g} left its physical range (the "
@@ -292,9 +306,10 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
 
 
 def _cvode_step(solver: sun.cvode.CVODE, t: float, tstop: float, model: MaterialModel,
-                names: list[str]) -> sun.cvode.CVODEResult:
-    """One CVODE call to t (not past tstop); a failure raises SolverError with where and why."""
-    res = solver.step(t, tstop=tstop)
+                names: list[str], onestep: bool = False) -> sun.cvode.CVODEResult:
+    """One CVODE call to t (not past tstop), or one internal step towards t (``onestep``); a
+    failure raises SolverError with where and why."""
+    res = solver.step(t, method="onestep" if onestep else "normal", tstop=tstop)
     if not res.success:
         _check_finite(np.asarray(res.y), float(res.t), model, names)
         raise SolverError(f"CVODE: {res.message}", time_s=float(res.t), point=", ".join(names))
@@ -306,7 +321,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
               method: str = "cvode", rtol: float = DEFAULT_RTOL, dt: float = DEFAULT_DT_EXPLICIT,
               drift_time: float = DEFAULT_DRIFT_TIME, y0: np.ndarray | None = None,
               burning: np.ndarray | None = None, names: list[str] | None = None,
-              max_num_steps: int = 20_000) -> MechanicsSolution:
+              max_num_steps: int = 20_000, record_steps: bool = False) -> MechanicsSolution:
     """Integrate the points along their paths and return the states at ``t_out``.
 
     Parameters
@@ -322,6 +337,10 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     y0 : (n_points, size) initial states (default: the unloaded state)
     burning : (n_points,) bool, the burn term of docs/model.md section 8 is on
     names : point names for error messages
+    max_num_steps : CVODE's step limit per call
+    record_steps : CVODE: also keep the state at the end of every internal step (the grid on
+        which the states' quadratures resolve the fastest change of their rates; the hot spots
+        are driven on it, docs/model.md section 7.1)
     """
     if method not in METHODS:
         raise InputError(f"method '{method}' is unknown (allowed: {', '.join(METHODS)})")
@@ -333,9 +352,11 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     size = model.layout.size
     y_start = model.initial_state(n) if y0 is None else np.array(y0, dtype=float)
     burning = np.zeros(n, dtype=bool) if burning is None else np.asarray(burning, dtype=bool)
+    f_c_slack = float(model.absolute_tolerance(scale=rtol / DEFAULT_RTOL)[model.layout["f_c"]][0])
     rhs = _BatchRHS(model, paths, burning, drift_time if method == "cvode"
                     else max(drift_time, 2.0 * dt),
-                    typical=model.absolute_tolerance(scale=1.0 / DEFAULT_RTOL), names=names)
+                    typical=model.absolute_tolerance(scale=1.0 / DEFAULT_RTOL),
+                    f_c_slack=f_c_slack, names=names)
     out = np.empty((n, t_out.size, size))
     D_out = np.empty((n, t_out.size, 6))
     out[:, 0] = y_start
@@ -352,25 +373,41 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
             options.update(linsolver="band", lband=size - 1, uband=size - 1)
         solver = sun.cvode.CVODE(rhs, **options)
         solver.init_step(t_out[0], y_start.ravel())
-        # outputs are interpolated by CVODE (no forced stop); it stops only where a linear
-        # path's rate jumps and at the end of the paths.  Each span between such stops is
-        # integrated from a fresh start (no multistep history across the jump), its last step
-        # with the rate of the span (``rhs.stop``); an output within 1e-15 of a stop is the
-        # stop's state
+        # CVODE steps on its own towards the next stop and the outputs are interpolated (no
+        # forced stop); it stops only where a linear path's rate jumps and at the end of the
+        # paths.  Each span between such stops is integrated from a fresh start (no multistep
+        # history across the jump), its last step with the rate of the span (``rhs.stop``); an
+        # output within 1e-15 of a stop is the stop's state
         stops = np.append(breaks[(breaks > t_out[0]) & (breaks < t_out[-1])], t_out[-1])
         span = 0
         rhs.stop = float(stops[0])
-        for k, t in enumerate(t_out[1:], start=1):
-            while t - 1e-15 * abs(t) > stops[span]:
-                res = _cvode_step(solver, rhs.stop, rhs.stop, model, names)
+        t_now, k = float(t_out[0]), 1
+        steps_t, steps_y = [t_now], [y_start.ravel().copy()]
+        while k < t_out.size:
+            t = float(t_out[k])
+            if t - 1e-15 * abs(t) <= t_now:  # reached: CVODE's interpolation in the last step
+                res = _cvode_step(solver, min(t, t_now), rhs.stop, model, names)
+                Y = np.asarray(res.y).reshape(n, size)
+                _check_finite(Y, t, model, names)
+                _check_admissible(Y, t, model, names, f_c_slack)
+                out[:, k] = Y
+                k += 1
+                continue
+            if t_now >= rhs.stop:  # a stop: the next span starts afresh
                 span += 1
-                solver.init_step(float(res.t), np.array(res.y, dtype=float))
+                solver.init_step(t_now, np.array(steps_y[-1]))
                 rhs.stop = float(stops[span])
-            res = _cvode_step(solver, t, rhs.stop, model, names)
-            Y = np.asarray(res.y).reshape(n, size)
-            _check_finite(Y, t, model, names)
-            _check_admissible(Y, t, model, names)
-            out[:, k] = Y
+                continue
+            res = _cvode_step(solver, rhs.stop, rhs.stop, model, names, onestep=True)
+            t_now = float(res.t)
+            if record_steps:
+                steps_t.append(t_now)
+                steps_y.append(np.array(res.y, dtype=float))
+            else:
+                steps_y[-1] = np.array(res.y, dtype=float)
+        if record_steps:
+            t_steps = np.array(steps_t)
+            y_steps = np.stack(steps_y).reshape(t_steps.size, n, size).transpose(1, 0, 2)
         stats.update(nfev=rhs.nfev, njev=rhs.njev, rtol=rtol)
     else:
         y = y_start.ravel().copy()
@@ -391,7 +428,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
                 t = t + h if stop - t > h else stop
                 steps += 1
             _check_finite(y, t, model, names)
-            _check_admissible(y.reshape(n, size), t, model, names)
+            _check_admissible(y.reshape(n, size), t, model, names, f_c_slack)
             if k < t_out.size and np.isclose(stop, t_out[k], rtol=0.0, atol=1e-12 * dt + 1e-18):
                 out[:, k] = y.reshape(n, size)
                 k += 1
@@ -402,4 +439,6 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     for k, t in enumerate(t_out):
         D_out[:, k], _, _ = rhs.evaluate(t, out[:, k].ravel())
     stats["wall_time_s"] = _time.perf_counter() - start
+    if method == "cvode" and record_steps:
+        return MechanicsSolution(t_out, out, D_out, stats, t_steps, y_steps)
     return MechanicsSolution(t_out, out, D_out, stats)
