@@ -93,14 +93,16 @@ def test_a_singular_control_is_a_solver_failure_with_where_and_why(tmp_path):
 
 
 def test_solver_failure_on_valid_input_exits_3(tmp_path):
-    """The reproduction: `pbxmat point --test hydrostatic --rate 1e5 --strain 0.5` exited 2.
-    With the starting parameter set (alpha_p = 0) f_c leaves its range after the void ignites;
-    the calibrated set's pressure-dependent strength (alpha_p = 0.35) carries this load."""
+    """A valid input the model cannot follow exits 3 with one line and writes nothing: 90 %
+    confined compression in 9 ns (1e8 1/s) with the starting parameter set drives the state out
+    of the model's range.  (The first reproduction, `--test hydrostatic --rate 1e5 --strain
+    0.5`, exited 2; it left f_c's range after the void ignited, and runs since the porosity's
+    floor no longer holds a compacted matrix beyond the Gurson surface.)"""
     out = tmp_path / "o"
-    line = error_line(run(["point", "--test", "hydrostatic", "--rate", "1e5", "--strain", "0.5",
-                           "--params", str(shipped_file("pbx_hmx95_literature.toml")),
+    line = error_line(run(["point", "--test", "uniaxial-strain", "--rate", "1e8", "--strain",
+                           "0.9", "--params", str(shipped_file("pbx_hmx95_literature.toml")),
                            "--out", str(out)]), status=3)
-    assert line.startswith("error: solver failed at point hydrostatic, t = ")
+    assert line.startswith("error: solver failed at point uniaxial-strain, t = ")
     assert not out.exists()
 
 
@@ -128,16 +130,18 @@ def test_workers_are_capped_at_the_usable_cores_with_a_notice(monkeypatch):
     assert seen["workers"] == usable_cores()
 
 
-def test_dropweight_at_the_largest_velocity_stops_with_a_solver_error(tmp_path):
-    """The reproduction: `dropweight --velocity 50 --cells 20` ran for ever (its column asked
-    for 3e11 material subcycles in one step): now a SolverError naming the cell, the time and
-    the subcycles, within the first microseconds of the run."""
+def test_dropweight_beyond_the_subcycle_limit_stops_with_a_solver_error(tmp_path):
+    """The first reproduction, `dropweight --velocity 50 --cells 20`, ran for ever (its column
+    asked for 3e11 material subcycles in one step); with the stiff plastic flow backward Euler it
+    now runs.  The subcycle limit stays a guard: a material rate that forward Euler cannot follow
+    in MAX_SUBSTEPS subcycles (a crack-speed lag of 1 ps) stops the run at once with a
+    SolverError naming the cell, the time and the subcycles, and nothing written."""
     out = tmp_path / "dw"
-    line = error_line(run(["dropweight", "--velocity", "50", "--cells", "20", "--out", str(out)]),
-                      status=3)
+    line = error_line(run(["dropweight", "--velocity", "4.5", "--cells", "20", "-p",
+                           "crack.tau_rate=1e-12", "--out", str(out)]), status=3)
     assert "solver failed at point column cell " in line and "subcycles" in line
     time_s = float(line.split("t = ")[1].split(" s")[0])
-    assert 0.0 < time_s < 5e-6
+    assert 0.0 <= time_s < 1e-6
     assert not out.exists()
 
 

@@ -9,12 +9,12 @@ import pytest
 from pbxmat.dropweight.apparatus import Apparatus, confined_modulus
 from pbxmat.dropweight.column import simulate_column
 from pbxmat.dropweight.tablet import TabletSetup, new_tablet, tablet_start, tablet_step
-from pbxmat.errors import InputError, SolverError
+from pbxmat.errors import InputError
 from pbxmat.kernel_status import NON_FINITE
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.state import STATE_LAYOUT
-from pbxmat.material.update import MAX_SUBSTEPS, make_material
+from pbxmat.material.update import make_material
 from pbxmat.parameters import load_parameters
 
 V = 4.5
@@ -204,17 +204,6 @@ def test_a_non_finite_material_state_stops_with_its_cell_and_time(params, every)
         if err[0]:
             break
     assert err[0] == NON_FINITE and err[1] == 3 and err[2] >= 0.0
-
-
-def test_runaway_material_rate_is_a_solver_error(params):
-    """At the column's top velocity (50 m/s) the crushed first cell's material rate runs away
-    within about 1.2 us: the step would need more than MAX_SUBSTEPS subcycles, and the run stops
-    with a SolverError naming the cell, the time and the variable instead of subcycling without
-    end."""
-    with pytest.raises(SolverError, match=f"more than {MAX_SUBSTEPS} subcycles") as info:
-        simulate_column(params, 50.0, cells=20, duration=5e-6)
-    assert info.value.point == "column cell 0" and info.value.variable == "stiffness_rate"
-    assert 0.5e-6 < info.value.time_s < 2e-6
 
 
 def test_the_lagged_states_stay_bounded_on_a_coarse_column(params, monkeypatch):

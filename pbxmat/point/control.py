@@ -41,8 +41,11 @@ from pbxmat.material.tensors import COMPONENTS
 
 #: relative tolerance on the control residual; the iteration ceiling; the residual accepted after
 #: the last iteration (the tangent is exact, so what is left then is round-off, amplified where
-#: cracks have taken the deviatoric stiffness nearly to zero)
-CONTROL_RTOL = 1e-9
+#: cracks have taken the deviatoric stiffness nearly to zero).  The tolerance stays below the
+#: point integration's Jacobian increment (1e-8, ``pbxmat.point.integrators``): a perturbed
+#: state whose residual at the unperturbed solution fell within it would keep that solution,
+#: and its column of the Jacobian would miss the strain rate's response
+CONTROL_RTOL = 1e-12
 CONTROL_MAX_ITER = 4
 CONTROL_ACCEPT = 1e-6
 

@@ -46,7 +46,8 @@ DEFAULT_DT_EXPLICIT = 5e-9
 DEFAULT_DRIFT_TIME = 1e-6
 #: relative increment of the difference-quotient Jacobian, applied to max(|y|, atol / rtol): of
 #: the order of the square root of the double-precision epsilon (the control solve, exact for
-#: the affine stress rate, leaves round-off), and far below the band the overstress law flows in,
+#: the affine stress rate, leaves round-off; its tolerance CONTROL_RTOL = 1e-12 lies below the
+#: increment), and far below the band the overstress law flows in,
 #: C_JC ln(1 + eps_p_dot / eps_dot0) of the flow stress (5e-6 of it at 1e-3 1/s), which a
 #: difference quotient across the yield surface's kink must not straddle (docs/model.md
 #: appendix A)
@@ -152,7 +153,9 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     increment * max(|y_j|, typical_j)) are solved from the point's current strain rate; the
     unperturbed rates come from the same start, so that the difference sees no control
     round-off of another start.  A perturbation that would leave the model's range is taken
-    backward; the block of a state outside it is not-a-number (``batch_rates``)."""
+    backward; the block of a state outside it is zero (its rates are not-a-number,
+    ``batch_rates``, so the Newton iteration fails there and CVODE retries with a shorter step
+    and a new Jacobian; a not-a-number block would poison every retry that reuses it)."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     JJ[:, :] = 0.0
@@ -165,8 +168,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     for i in range(D.shape[0]):
         yi = y[i * size:(i + 1) * size]
         if range_violation(yi, f_c_slack) >= 0:
-            JJ[i * size:(i + 1) * size, i * size:(i + 1) * size] = np.nan
-            continue
+            continue  # a zero block: CVODE's Newton iteration fails on the rates and retries
         yj = yi.copy()
         for j in range(-1, size):
             h = 0.0
