@@ -169,32 +169,110 @@ def params_cmd(params_file: str | None, overrides: tuple[str, ...]) -> None:
     click.echo(params.to_toml())
 
 
+#: options of each mode of `pbxmat calibrate` (the other mode refuses them)
+FIT_OPTIONS = ("meta_file", "fit_names", "bound_texts", "n_out")
+TARGET_OPTIONS = ("levers_file", "design", "n_design", "seed", "starts", "full_budget",
+                  "margin", "cells", "duration", "workers", "scheduler")
+
+
 @main.command("calibrate")
-@click.argument("data", type=click.Path(dir_okay=False))
+@click.argument("data", type=click.Path(dir_okay=False), required=False)
+@click.option("--targets", "targets_file", type=click.Path(dir_okay=False), default=None,
+              help="calibrate to the targets of this TOML file (docs/calibration.md) instead of "
+                   "fitting curves of DATA")
 @click.option("--meta", "meta_file", type=click.Path(dir_okay=False), default=None,
-              help="test metadata (TOML); default: NAME.meta.toml beside NAME.csv")
-@click.option("--fit", "fit_names", required=True, metavar="NAMES",
-              help="comma-separated parameters: sigma0,h,n,C,K0,c0,f0,mu_s or section.name")
+              help="DATA: test metadata (TOML); default: NAME.meta.toml beside NAME.csv")
+@click.option("--fit", "fit_names", default=None, metavar="NAMES",
+              help="DATA: comma-separated parameters: sigma0,h,n,C,K0,c0,f0,mu_s or "
+                   "section.name")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="output directory (fitted.toml, fit.png, residuals.csv, summary.json)")
+              help="output directory (DATA: fitted.toml, fit.png, residuals.csv, summary.json; "
+                   "--targets: calibration.csv, report.json, score.png, calibrated.toml)")
 @overwrite_option
 @click.option("--bound", "bound_texts", multiple=True, metavar="NAME=LO:HI",
-              help="search bounds in SI units, overriding the defaults (repeatable)")
-@click.option("--max-evals", default=40, show_default=True, type=click.IntRange(1, 10_000),
-              help="least-squares evaluation budget (finite-difference Jacobians come on top)")
-@click.option("--n-out", default=40, show_default=True, type=N_OUT,
-              help="output times per model run")
-@click.option("--json", "as_json", is_flag=True, help="print summary.json instead of a table")
+              help="DATA: search bounds in SI units, overriding the defaults (repeatable)")
+@click.option("--max-evals", default=None, type=click.IntRange(1, 10_000),
+              help="DATA: least-squares evaluation budget (finite-difference Jacobians on "
+                   "top) [default: 40]; --targets: candidates per local optimisation "
+                   "[default: 100]")
+@click.option("--n-out", default=None, type=N_OUT,
+              help="DATA: output times per model run [default: 40]")
+@click.option("--levers", "levers_file", type=click.Path(dir_okay=False), default=None,
+              help="--targets: the levers and their ranges (TOML), e.g. "
+                   "data/calibration/levers_v4.toml")
+@click.option("--design", type=click.Choice(["sobol", "lhs"]), default="sobol",
+              show_default=True, help="--targets: design of experiments")
+@click.option("--n-design", type=click.IntRange(min=1), default=64, show_default=True,
+              help="--targets: design points (Sobol': a power of two)")
+@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True,
+              help="--targets: seed of the design")
+@click.option("--starts", type=click.IntRange(min=0), default=2, show_default=True,
+              help="--targets: local optimisations from the best design points")
+@click.option("--full-budget", type=click.IntRange(min=1), default=8, show_default=True,
+              help="--targets: design points taken through the expensive targets, at most")
+@click.option("--margin", type=FiniteRange(0.0), default=0.0, show_default=True,
+              help="--targets: run the expensive targets while the cheap and medium score is "
+                   "below the best complete score plus this")
+@column_options
+@executor_options
+@click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1),
+              help="--targets: model runs at once (at most the usable cores)")
+@click.option("--json", "as_json", is_flag=True, help="print summary.json (DATA) or "
+                                                       "report.json (--targets) instead of a table")
 @params_options
 @user_errors
-def calibrate_cmd(data: str, meta_file: str | None, fit_names: str, out_dir: str,
-                  overwrite: bool, bound_texts: tuple[str, ...], max_evals: int, n_out: int,
-                  as_json: bool, params_file: str | None, overrides: tuple[str, ...]) -> None:
-    """Fit calibration parameters to compression tests at several strain rates (docs/data.md).
+def calibrate_cmd(data: str | None, targets_file: str | None, meta_file: str | None,
+                  fit_names: str | None, out_dir: str, overwrite: bool,
+                  bound_texts: tuple[str, ...], max_evals: int | None, n_out: int | None,
+                  levers_file: str | None, design: str, n_design: int, seed: int, starts: int,
+                  full_budget: int, margin: float, cells: int, duration: float,
+                  scheduler: str | None, workers: int, as_json: bool,
+                  params_file: str | None, overrides: tuple[str, ...]) -> None:
+    """Fit calibration parameters to compression tests at several strain rates (DATA,
+    docs/data.md), or calibrate levers to material-point and drop-weight targets (--targets,
+    docs/calibration.md).
 
-    Exit status 0 if the fit converged, 1 if it did not (outputs are still written), 2 on bad
-    input (nothing written), 3 if the model failed at a trial parameter set.
+    Exit status 0 if the fit converged (DATA) or the best set has a value for every target
+    (--targets), 1 if not (outputs are still written), 2 on bad input (nothing written), 3 if
+    the model failed at a trial parameter set (DATA).
     """
+    from pbxmat.errors import InputError
+
+    ctx = click.get_current_context()
+    given = {name for name in (*FIT_OPTIONS, *TARGET_OPTIONS)
+             if ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT}
+    if (data is None) == (targets_file is None):
+        raise InputError("calibrate: give either DATA (curve fitting, with --fit) or --targets "
+                         "FILE (with --levers), not both")
+    if targets_file is None:
+        wrong = sorted(given & set(TARGET_OPTIONS))
+        if wrong:
+            raise InputError(f"--{wrong[0].removesuffix('_file').replace('_', '-')}: only with "
+                             "--targets, not with DATA")
+        if fit_names is None:
+            raise InputError("--fit: required with DATA, e.g. --fit sigma0,h,n,C")
+        _fit_curves(data, meta_file, fit_names, out_dir, overwrite, bound_texts,
+                    40 if max_evals is None else max_evals, 40 if n_out is None else n_out,
+                    as_json, params_file, overrides)
+        return
+    wrong = sorted(given & set(FIT_OPTIONS))
+    if wrong:
+        option = {"meta_file": "meta", "fit_names": "fit", "bound_texts": "bound"}.get(
+            wrong[0], wrong[0].replace("_", "-"))
+        raise InputError(f"--{option}: only with DATA, not with --targets")
+    if levers_file is None:
+        raise InputError("--levers: required with --targets, e.g. --levers "
+                         "data/calibration/levers_v4.toml")
+    _calibrate_to_targets(targets_file, levers_file, out_dir, overwrite,
+                          100 if max_evals is None else max_evals, design, n_design, seed,
+                          starts, full_budget, margin, cells, duration, scheduler, workers,
+                          as_json, params_file, overrides)
+
+
+def _fit_curves(data: str, meta_file: str | None, fit_names: str, out_dir: str,
+                overwrite: bool, bound_texts: tuple[str, ...], max_evals: int, n_out: int,
+                as_json: bool, params_file: str | None, overrides: tuple[str, ...]) -> None:
+    """`pbxmat calibrate DATA --fit ...` (docs/data.md)."""
     from pbxmat.calibration.data import load_dataset
     from pbxmat.calibration.fit import calibrate, parse_bound
     from pbxmat.calibration.report import plot_fit
@@ -215,6 +293,55 @@ def calibrate_cmd(data: str, meta_file: str | None, fit_names: str, out_dir: str
     click.echo(summary if as_json else result.table())
     if not result.converged:
         click.echo(f"warning: {result.statement()}", err=True)
+        sys.exit(EXIT_FAILURES)
+
+
+def _calibrate_to_targets(targets_file: str, levers_file: str, out_dir: str, overwrite: bool,
+                          max_evals: int, design: str, n_design: int, seed: int, starts: int,
+                          full_budget: int, margin: float, cells: int, duration: float,
+                          scheduler: str | None, workers: int, as_json: bool,
+                          params_file: str | None, overrides: tuple[str, ...]) -> None:
+    """`pbxmat calibrate --targets FILE --levers FILE` (docs/calibration.md)."""
+    from criteria.calibration import (
+        SearchSettings,
+        calibrate_to_targets,
+        check_levers,
+        load_targets,
+        read_levers,
+    )
+    from criteria.calibration.report import calibration_report, report_text, write_outputs
+    from criteria.executor import check_scheduler, open_executor
+    from pbxmat.dropweight.run import load_kernels
+    from pbxmat.output import atomic_directory, dumps
+
+    prepare_output(out_dir, overwrite)
+    targets = load_targets(targets_file, cells=cells, duration_s=duration)
+    params = load_parameters(params_file, overrides)
+    box = check_levers(read_levers(levers_file), params, origin=f"--levers {levers_file}")
+    settings = SearchSettings(design, n_design, seed, starts, max_evals, full_budget, margin)
+    settings.check()
+    scheduler = check_scheduler(scheduler)
+    workers = usable_workers(workers, scheduler)
+    load = functools.partial(load_kernels, params)  # before the pool forks
+    with open_executor(scheduler, workers, prepare=load) as executor:
+        result = calibrate_to_targets(targets, box, params, executor, settings,
+                                      stream=sys.stderr)
+        used = executor.workers
+    report = calibration_report(result, {"cells": cells, "duration_s": duration,
+                                         "scheduler": scheduler, "workers": used,
+                                         "parameters": str(params.path)})
+    text = dumps(report)
+    with atomic_directory(out_dir, overwrite=overwrite, command="pbxmat calibrate") as tmp:
+        files = write_outputs(result, tmp, text)
+    click.echo(text if as_json else report_text(report) + f"\nwrote {out_dir}: "
+               + ", ".join(files))
+    if result.failed_runs:
+        click.echo(f"warning: {result.failed_runs} model runs failed in a solver (see "
+                   "calibration.csv 'notes')", err=True)
+    missing = [a.target for a in result.best.assessments.values() if a.status == "missing"]
+    if missing:
+        click.echo(f"warning: the best set has no value for {', '.join(missing)}; exit "
+                   "status 1", err=True)
         sys.exit(EXIT_FAILURES)
 
 
@@ -293,8 +420,8 @@ def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, d
 
 @main.command("point")
 @click.option("--test", default=None, metavar="NAME",
-              help="ready-made test: uniaxial-stress, uniaxial-strain, shear, hydrostatic or "
-                   "triaxial (with --confinement)")
+              help="ready-made test: uniaxial-stress, uniaxial-tension, uniaxial-strain, shear, "
+                   "hydrostatic or triaxial (with --confinement)")
 @click.option("--rate", type=FiniteRange(), default=None,
               help="strain rate magnitude of --test [1/s], 1e-4 <= rate <= 1e8")
 @click.option("--strain", type=FiniteRange(), default=None,

@@ -3,6 +3,7 @@ the critical impact velocity (docs/model.md section 10).  Imports pbxmat; pbxmat
 this."""
 
 from criteria.critical_velocity import (
+    BracketError,
     CriticalVelocityResult,
     Evaluation,
     critical_velocity,
@@ -20,6 +21,7 @@ from criteria.verdict import (
 )
 
 __all__ = [
+    "BracketError",
     "CriticalVelocityResult",
     "Evaluation",
     "PointSignals",

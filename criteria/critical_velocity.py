@@ -90,6 +90,31 @@ class Evaluation:
                 "first_ignition_point": self.first_ignition_point, "mechanism": self.mechanism}
 
 
+class BracketError(InputError):
+    """The bracket does not hold: ``low`` ignites or ``high`` does not (an InputError: the user
+    gave the bracket).
+
+    Attributes
+    ----------
+    end : str
+        "low" (it ignites) or "high" (it does not).
+    evaluation : Evaluation
+        The evaluation at that end.
+    evaluations : tuple of Evaluation
+        Every velocity the search used until then, in the order it asked for them.
+    """
+
+    def __init__(self, message: str, end: str, evaluation: Evaluation,
+                 evaluations: Sequence[Evaluation]) -> None:
+        super().__init__(message)
+        self.end = end
+        self.evaluation = evaluation
+        self.evaluations = tuple(evaluations)
+
+    def __reduce__(self) -> tuple[Any, ...]:  # picklable, so a worker process may raise it
+        return (type(self), (str(self), self.end, self.evaluation, self.evaluations))
+
+
 @dataclass(frozen=True)
 class CriticalVelocityResult:
     """Outcome of :func:`critical_velocity`.
@@ -266,9 +291,11 @@ def critical_velocity(
 
     Raises
     ------
+    BracketError
+        If ``low`` ignites or ``high`` does not.
     InputError
-        If the bracket or the tolerance is invalid, ``low`` ignites, ``high`` does not, or
-        ``evaluate`` answers for another velocity than asked.
+        If the bracket or the tolerance is invalid, or ``evaluate`` answers for another
+        velocity than asked.
     """
     _check_bracket(low, high, tol, M_kg, workers)
     low, high, tol = float(low), float(high), float(tol)
@@ -314,9 +341,11 @@ def critical_velocity(
                     else:
                         ev_high = ev
                 if ev_low is not None and ev_low.ignited:
-                    raise InputError(f"low = {low:g} m/s {ev_low.describe()}: lower the bracket")
+                    raise BracketError(f"low = {low:g} m/s {ev_low.describe()}: lower the "
+                                       "bracket", "low", ev_low, log_)
                 if ev_high is not None and not ev_high.ignited:
-                    raise InputError(f"high = {high:g} m/s {ev_high.describe()}: raise the bracket")
+                    raise BracketError(f"high = {high:g} m/s {ev_high.describe()}: raise the "
+                                       "bracket", "high", ev_high, log_)
                 # an end not evaluated counts as what it must be: low not igniting, high igniting
                 row = [ev_low, *results[n_ends:], ev_high]
                 at = [low, *interior, high]

@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from criteria.critical_velocity import Evaluation, critical_velocity
+from criteria.critical_velocity import BracketError, Evaluation, critical_velocity
 from criteria.dropweight import DropWeightEvaluator
 from pbxmat.dropweight.column import MAX_VELOCITY
 from pbxmat.errors import InputError, require_positive
@@ -184,24 +184,6 @@ class IgnitionTime:
         return SampleValue(float(ev.ignition_time_s), detail=detail)
 
 
-class _SettingError(Exception):
-    """Carries an InputError of the model's own settings through the search, which would
-    otherwise read it as a bracket that does not hold."""
-
-
-@dataclass(frozen=True)
-class _SettingsChecked:
-    """``evaluate`` whose InputErrors (e.g. the column's cells) leave as :class:`_SettingError`."""
-
-    evaluate: DropWeightEvaluator
-
-    def __call__(self, velocity: float) -> Evaluation:
-        try:
-            return self.evaluate(velocity)
-        except InputError as exc:
-            raise _SettingError(exc) from None
-
-
 @dataclass(frozen=True)
 class CriticalVelocity:
     """The critical impact velocity of a full search per sample (module docstring).
@@ -235,14 +217,12 @@ class CriticalVelocity:
                 "evaluations")
 
     def __call__(self, params: Parameters) -> SampleValue:
-        evaluate = _SettingsChecked(DropWeightEvaluator.from_parameters(
-            params, cells=self.cells, duration_s=self.duration_s))
+        evaluate = DropWeightEvaluator.from_parameters(params, cells=self.cells,
+                                                       duration_s=self.duration_s)
         try:
             r = critical_velocity(evaluate, self.low, self.high, self.tol,
                                   params.apparatus.M_hammer, workers=1, progress=False)
-        except _SettingError as exc:
-            raise exc.args[0] from None
-        except InputError as exc:  # the bracket was checked: only its verdicts can fail it
+        except BracketError as exc:
             return SampleValue(None, OUTSIDE_BRACKET, str(exc))
         return SampleValue(r.critical_velocity_m_s, detail={
             "bracket_low [m/s]": r.low_m_s, "bracket_high [m/s]": r.high_m_s,

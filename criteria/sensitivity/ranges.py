@@ -17,7 +17,7 @@ file apply too).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -77,7 +77,8 @@ def _field(name: str, where: str) -> Field:
     return field
 
 
-def _number(text: object, what: str, where: str) -> float:
+def number(text: object, what: str, where: str) -> float:
+    """``text`` as a finite float; else one InputError line "WHERE: WHAT = TEXT ..."."""
     if isinstance(text, bool):
         raise InputError(f"{where}: {what} = {text!r} is not a number")
     try:
@@ -104,8 +105,48 @@ def parse_vary(text: str) -> ParameterRange:
     if not (eq and colon and name and low_text.strip() and high_text.strip()):
         raise InputError(f"{where}: expected section.name=LOW:HIGH, e.g. crack.mu_s=0.2:0.5")
     field = _field(name, where)
-    return ParameterRange(name, _number(low_text.strip(), "low", where),
-                          _number(high_text.strip(), "high", where), field.unit)
+    return ParameterRange(name, number(low_text.strip(), "low", where),
+                          number(high_text.strip(), "high", where), field.unit)
+
+
+def range_entries(path: str | Path, option: str = "--ranges",
+                  extra_keys: tuple[str, ...] = ()) -> Iterator[tuple[str, Field, dict, str]]:
+    """``(name, field, entry, where)`` of every entry of a ranges file (module docstring), in
+    the file's order, ``where`` the prefix of its error lines ("OPTION FILE: section.name").
+
+    Checked here: the file reads as TOML, every top-level key is a section of scalar schema
+    fields, every entry is a table with ``low``, ``high`` and ``unit`` and no key beyond
+    :data:`ENTRY_KEYS` and ``extra_keys``, and its unit is the schema's.  The ends are the
+    caller's to read (:func:`read_ranges`: numbers).
+
+    Raises
+    ------
+    InputError
+        One line naming the file, the entry and what is wrong.
+    """
+    file = Path(path)
+    raw = read_toml_file(file, f"{option}: file")
+    allowed = (*ENTRY_KEYS, *extra_keys)
+    for section, entries in raw.items():
+        if not isinstance(entries, dict):
+            raise InputError(f"{option} {file.name}: '{section}' must be a section [{section}] "
+                             "of ranges")
+        for key, entry in entries.items():
+            name = f"{section}.{key}"
+            where = f"{option} {file.name}: {name}"
+            field = _field(name, f"{option} {file.name}")
+            if not isinstance(entry, dict) or not {"low", "high", "unit"} <= entry.keys():
+                optional = "".join(f", {k}" for k in allowed if k not in ("low", "high",
+                                                                          "unit"))
+                raise InputError(f"{where}: must be a table {{ low, high, unit[{optional}] }}")
+            unknown = sorted(set(entry) - set(allowed))
+            if unknown:
+                raise InputError(f"{where}: unknown key '{unknown[0]}'; allowed "
+                                 f"{', '.join(allowed)}")
+            if entry["unit"] != field.unit:
+                raise InputError(f"{where} has unit {entry['unit']!r}; the schema's unit is "
+                                 f"{field.unit!r} (values are SI and never converted)")
+            yield name, field, entry, where
 
 
 def read_ranges(path: str | Path) -> list[ParameterRange]:
@@ -117,31 +158,11 @@ def read_ranges(path: str | Path) -> list[ParameterRange]:
         On a missing or invalid file, an unknown or non-scalar parameter, a missing ``low``,
         ``high`` or ``unit``, a unit other than the schema's, or an unknown key.
     """
-    file = Path(path)
-    raw = read_toml_file(file, "--ranges: file")
-    ranges = []
-    for section, entries in raw.items():
-        if not isinstance(entries, dict):
-            raise InputError(f"--ranges {file.name}: '{section}' must be a section [{section}] "
-                             "of ranges")
-        for key, entry in entries.items():
-            name = f"{section}.{key}"
-            where = f"--ranges {file.name}: {name}"
-            field = _field(name, f"--ranges {file.name}")
-            if not isinstance(entry, dict) or not {"low", "high", "unit"} <= entry.keys():
-                raise InputError(f"{where}: must be a table {{ low, high, unit[, source] }}")
-            unknown = sorted(set(entry) - set(ENTRY_KEYS))
-            if unknown:
-                raise InputError(f"{where}: unknown key '{unknown[0]}'; allowed "
-                                 f"{', '.join(ENTRY_KEYS)}")
-            if entry["unit"] != field.unit:
-                raise InputError(f"{where} has unit {entry['unit']!r}; the schema's unit is "
-                                 f"{field.unit!r} (values are SI and never converted)")
-            ranges.append(ParameterRange(name, _number(entry["low"], "low", where),
-                                         _number(entry["high"], "high", where), field.unit,
-                                         str(entry.get("source", file.name)),
-                                         f"--ranges {file.name}"))
-    return ranges
+    origin = f"--ranges {Path(path).name}"
+    return [ParameterRange(name, number(entry["low"], "low", where),
+                           number(entry["high"], "high", where), field.unit,
+                           str(entry.get("source", Path(path).name)), origin)
+            for name, field, entry, where in range_entries(path)]
 
 
 def check_ranges(ranges: Iterable[ParameterRange],

@@ -31,8 +31,8 @@ from pbxmat.sundials_output import captured
 DEFAULT_N_OUT = 201
 
 #: the loading component and its sign of each ready-made test
-TEST_AXIS = {"uniaxial-stress": "zz", "uniaxial-strain": "zz", "shear": "xz", "hydrostatic": "zz",
-             "triaxial": "zz"}
+TEST_AXIS = {"uniaxial-stress": "zz", "uniaxial-tension": "zz", "uniaxial-strain": "zz",
+             "shear": "xz", "hydrostatic": "zz", "triaxial": "zz"}
 
 
 @dataclass

@@ -16,6 +16,8 @@ Ready-made tests (compression and strains given as positive magnitudes; the mode
 convention is tension positive, so compression comes out negative):
 
 - ``uniaxial-stress``: eps_zz imposed at -rate, lateral faces free
+- ``uniaxial-tension``: eps_zz imposed at +rate, lateral faces free (the direct tension test:
+  its peak stress_zz is the tensile strength)
 - ``uniaxial-strain``: eps_zz imposed at -rate, lateral strains zero (confined)
 - ``shear``: simple shear, engineering shear strain gamma_xz = 2 eps_xz at +rate, the other
   strains zero
@@ -40,7 +42,8 @@ from scipy.interpolate import PchipInterpolator
 from pbxmat.errors import InputError
 from pbxmat.material.tensors import COMPONENTS
 
-TESTS = ("uniaxial-stress", "uniaxial-strain", "shear", "hydrostatic", "triaxial")
+TESTS = ("uniaxial-stress", "uniaxial-tension", "uniaxial-strain", "shear", "hydrostatic",
+         "triaxial")
 #: the largest confinement of the triaxial test [Pa]
 MAX_CONFINEMENT = 5e9
 KINDS = ("strain", "stress", "traction")
@@ -326,6 +329,8 @@ def ready_made(test: str, rate: float, strain: float, confinement: float = 0.0,
     zero = np.zeros(2)
     if test == "uniaxial-stress":
         controls = {"zz": ("strain", ramp)}
+    elif test == "uniaxial-tension":
+        controls = {"zz": ("strain", -ramp)}
     elif test == "uniaxial-strain":
         controls = {"zz": ("strain", ramp), "xx": ("strain", zero), "yy": ("strain", zero)}
     elif test == "shear":
