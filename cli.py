@@ -210,9 +210,9 @@ TARGET_OPTIONS = ("levers_file", "design", "n_design", "seed", "starts", "full_b
               help="--targets: local optimisations from the best design points")
 @click.option("--full-budget", type=click.IntRange(min=1), default=8, show_default=True,
               help="--targets: design points taken through the expensive targets, at most")
-@click.option("--margin", type=FiniteRange(0.0), default=0.0, show_default=True,
-              help="--targets: run the expensive targets while the cheap and medium score is "
-                   "below the best complete score plus this")
+@click.option("--margin", type=click.FloatRange(0.0), default=1.0, show_default=True,
+              help="--targets: run the expensive targets for a set whose cheap and medium "
+                   "score is within this of the best one's (inf: whenever it may still win)")
 @column_options
 @executor_options
 @click.option("--workers", default=2, show_default=True, type=click.IntRange(min=1),

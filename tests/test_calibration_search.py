@@ -5,6 +5,7 @@ and the candidates are the same on one worker and on a pool."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -81,13 +82,13 @@ TARGETS = TargetSet((probe_target("crack.mu_s", CHEAP, 0.45, 0.1),
                      probe_target("friction.mu_wall", EXPENSIVE, 0.4, 0.05)))
 
 
-def calibrate(settings: SearchSettings, workers: int = 1):
+def calibrate(settings: SearchSettings, workers: int = 1, targets: TargetSet = TARGETS):
     with open_executor(None, workers) as executor:
-        return calibrate_to_targets(TARGETS, friction_box(), PARAMS, executor, settings)
+        return calibrate_to_targets(targets, friction_box(), PARAMS, executor, settings)
 
 
-def test_the_stages_leave_out_only_candidates_that_cannot_beat_the_best():
-    result = calibrate(SearchSettings(n_design=32, starts=0, full_budget=32))
+def test_the_exact_stages_leave_out_only_candidates_that_cannot_beat_the_best():
+    result = calibrate(SearchSettings(n_design=32, starts=0, full_budget=33, margin=math.inf))
     complete = [c for c in result.candidates if c.complete]
     partial = [c for c in result.candidates if not c.complete]
     assert partial and complete  # the stages saved expensive runs
@@ -121,18 +122,32 @@ def test_nelder_mead_from_the_design_finds_the_known_optimum():
 
 
 def test_the_candidates_do_not_depend_on_the_workers():
-    settings = SearchSettings(n_design=8, starts=1, max_evals=20)
+    """Two local runs: one after the other on one worker, side by side on a pool of two."""
+    settings = SearchSettings(n_design=8, starts=2, max_evals=20)
     one, two = calibrate(settings, 1), calibrate(settings, 2)
-    assert [(c.u, c.score, c.complete) for c in one.candidates] == \
-        [(c.u, c.score, c.complete) for c in two.candidates]
+    assert [(c.index, c.phase, c.u, c.score, c.complete) for c in one.candidates] == \
+        [(c.index, c.phase, c.u, c.score, c.complete) for c in two.candidates]
+    assert [c.phase for c in one.candidates].count("optimiser 2") > 0
+    assert one.best.index == two.best.index and one.local_runs == two.local_runs
 
 
-def test_a_margin_completes_near_best_candidates_too():
-    tight = calibrate(SearchSettings(n_design=32, starts=0, full_budget=32))
-    loose = calibrate(SearchSettings(n_design=32, starts=0, full_budget=32, margin=100.0))
-    assert sum(c.complete for c in loose.candidates) == 32
-    assert sum(c.complete for c in tight.candidates) < 32
-    assert loose.best.score == tight.best.score
+def test_the_margin_completes_only_candidates_near_the_best_stage_a_score():
+    # an expensive target that dominates the score: the exact bound alone prunes little
+    heavy = TargetSet(TARGETS.targets[:2] + (probe_target("friction.mu_wall", EXPENSIVE, 0.4,
+                                                          0.005),))
+    exact = calibrate(SearchSettings(n_design=32, starts=0, full_budget=33, margin=math.inf),
+                      targets=heavy)
+    near = calibrate(SearchSettings(n_design=32, starts=0, full_budget=33, margin=0.5),
+                     targets=heavy)
+    best_a = min(c.stage_a for c in near.candidates)
+    for c in near.candidates:
+        if c.complete:
+            assert c.stage_a <= best_a + 0.5
+        else:  # could not win, or too far from the best stage-A score
+            assert c.stage_a >= near.best.score or c.stage_a > best_a + 0.5
+    assert sum(c.complete for c in near.candidates) < sum(c.complete for c in exact.candidates)
+    # the heuristic may miss the best set, never report a better one than exists
+    assert near.best.score >= exact.best.score
 
 
 def test_the_starting_set_is_a_candidate_when_inside_the_box():
