@@ -35,10 +35,10 @@ import time
 
 import pandas as pd
 
-from criteria.calibration.quantities import Search, Shot
+from criteria.calibration.quantities import Shot
 from criteria.calibration.search import STAGE_A, STAGE_B
 from criteria.calibration.targets import load_targets, score
-from criteria.dropweight import DropWeightEvaluator
+from criteria.dropweight import DropWeightEvaluator, DropWeightSearch
 from criteria.executor import Outcome
 from pbxmat.errors import SolverError
 from pbxmat.parameters import load_parameters, shipped_file
@@ -68,7 +68,7 @@ def measure(experiment, params) -> tuple[dict, Outcome]:
         record, note = None, f"solver failure: {exc}"
         outcome = Outcome(None, str(exc))
     wall = time.perf_counter() - start
-    if isinstance(experiment, Search):
+    if isinstance(experiment, DropWeightSearch):
         evaluations = len(record.evaluations) if record else None
         note = note or f"{record.status}, critical {record.critical_m_s}"
     else:

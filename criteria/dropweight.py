@@ -14,7 +14,10 @@ critical event: time, mechanism, temperature, Frank-Kamenetskii cross-check).  H
 
 :class:`DropWeightEvaluator` is the ``evaluate`` callable of
 :func:`criteria.critical_velocity.critical_velocity`: one drop-weight run per velocity, picklable
-so the trisection pool (``workers = 2``) can send it to worker processes.  :func:`search_summary`,
+so the trisection pool (``workers = 2``) can send it to worker processes.
+:class:`DropWeightSearch` is a whole search as one picklable task (its outcome a
+:class:`SearchRecord`, a bracket that does not hold included), for the studies that run one
+search per parameter set.  :func:`search_summary`,
 :func:`evaluations_table` and :func:`search_text` report a search (summary.json,
 evaluations.csv, the printed block).
 """
@@ -28,7 +31,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from criteria.critical_velocity import CriticalVelocityResult, Evaluation
+from criteria.critical_velocity import (
+    BracketError,
+    CriticalVelocityResult,
+    Evaluation,
+    critical_velocity,
+)
 from criteria.monotone import describe
 from criteria.verdict import PointSignals, PointVerdict, TabletVerdict, assess, tablet_verdict
 from pbxmat.errors import InputError, SolverError
@@ -225,6 +233,79 @@ class DropWeightEvaluator:
     def __call__(self, velocity: float) -> Evaluation:
         """The tablet's verdict at ``velocity`` [m/s] (docs/model.md section 10)."""
         return evaluation_of_run(velocity, self.run(velocity), self.params)
+
+
+@dataclass(frozen=True)
+class SearchRecord:
+    """What a :class:`DropWeightSearch` gives: the outcome and every evaluation it made.
+
+    Attributes
+    ----------
+    status : str
+        "ok", or "low ignites" / "high does not ignite" (the bracket does not hold).
+    critical_m_s : float or None
+        The critical velocity (bracket midpoint) when "ok" [m/s].
+    bracket_m_s : (float, float)
+        The final bracket when "ok", else the given one [m/s].
+    evaluations : tuple of Evaluation
+        In the order the search made them, each with its point records
+        (``payload["points"]``).
+    message : str
+        Why the bracket does not hold ("" when "ok").
+    """
+
+    status: str
+    critical_m_s: float | None
+    bracket_m_s: tuple[float, float]
+    evaluations: tuple[Evaluation, ...]
+    message: str = ""
+
+    def lowest_igniting(self) -> Evaluation | None:
+        """The lowest igniting velocity the search evaluated (the final bracket's upper end
+        when "ok"), or None when none ignited."""
+        lit = [e for e in self.evaluations if e.ignited]
+        return min(lit, key=lambda e: e.velocity_m_s) if lit else None
+
+
+@dataclass(frozen=True)
+class DropWeightSearch:
+    """One critical-velocity search on the drop-weight model whose bracket may fail (``pbxmat
+    critical-velocity --workers 1 --cells C --low L --high H --tol T --duration D``): a
+    bisection in one process, so its answer never depends on workers; a bracket that does not
+    hold is a result (status), not an error.  Picklable: the sensitivity study and the target
+    calibration hand it to the executor.
+
+    Attributes
+    ----------
+    cells : int
+    duration_s : float
+        [s]
+    low, high, tol : float
+        The bracket and its final width [m/s].
+    """
+
+    cells: int
+    duration_s: float
+    low: float
+    high: float
+    tol: float
+
+    def describe(self) -> str:
+        return (f"pbxmat critical-velocity --workers 1 --cells {self.cells} --duration "
+                f"{self.duration_s:g} --low {self.low:g} --high {self.high:g} --tol {self.tol:g}")
+
+    def __call__(self, params: Parameters) -> SearchRecord:
+        evaluate = DropWeightEvaluator.from_parameters(params, cells=self.cells,
+                                                       duration_s=self.duration_s)
+        try:
+            r = critical_velocity(evaluate, self.low, self.high, self.tol,
+                                  params.apparatus.M_hammer, workers=1, progress=False)
+        except BracketError as exc:
+            status = "low ignites" if exc.end == "low" else "high does not ignite"
+            return SearchRecord(status, None, (self.low, self.high), exc.evaluations, str(exc))
+        return SearchRecord("ok", r.critical_velocity_m_s, (r.low_m_s, r.high_m_s),
+                            r.evaluations)
+
 
 
 def search_summary(result: CriticalVelocityResult,

@@ -14,14 +14,14 @@ from criteria.calibration.quantities import (
     MISSING,
     PointRecord,
     PointTest,
-    Search,
-    SearchRecord,
     Shot,
 )
 from criteria.calibration.targets import MISSING_VIOLATION, load_targets, score
 from criteria.critical_velocity import Evaluation
+from criteria.dropweight import DropWeightSearch, SearchRecord
 from criteria.executor import Outcome
 from pbxmat.errors import InputError
+from pbxmat.parameters import load_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "data" / "calibration" / "targets_pbx_hmx95.toml"
@@ -94,11 +94,11 @@ def search_record(evaluations, status="ok", bracket=(4.1, 4.2)):
 
 def test_violations_and_score_match_the_hand_computed_values(tmp_path):
     targets = {t.name: t for t in load_targets(write(tmp_path, BASE), cells=40).targets}
-    search40 = Search(40, 300e-6, 1.0, 12.0, 0.05)
+    search40 = DropWeightSearch(40, 300e-6, 1.0, 12.0, 0.05)
     ucs = PointTest("uniaxial-stress", 1e3, 0.05, n_out=201)
     tensile = PointTest("uniaxial-tension", 1e-3, 0.03, n_out=201)
     noign = PointTest("uniaxial-stress", 3e3, 0.05, hotspots=True, n_out=201)
-    search80 = Search(80, 300e-6, 1.0, 12.0, 0.05)
+    search80 = DropWeightSearch(80, 300e-6, 1.0, 12.0, 0.05)
     assert targets["vc"].experiments == (search40,)
     assert targets["spread"].experiments == (search40, search80)
     results = {
@@ -131,7 +131,7 @@ def test_violations_and_score_match_the_hand_computed_values(tmp_path):
 
 def test_a_search_outside_its_bracket_is_censored_and_a_failed_run_missing(tmp_path):
     targets = {t.name: t for t in load_targets(write(tmp_path, BASE)).targets}
-    search40 = Search(40, 300e-6, 1.0, 12.0, 0.05)
+    search40 = DropWeightSearch(40, 300e-6, 1.0, 12.0, 0.05)
     above = search_record([ev(12.0)], "high does not ignite", (1.0, 12.0))
     a = targets["vc"].assess({search40: Outcome(above)})
     # the critical velocity lies above 12 m/s: the violation is at least (12 - 4.5) / 0.5
@@ -142,6 +142,41 @@ def test_a_search_outside_its_bracket_is_censored_and_a_failed_run_missing(tmp_p
     failed = targets["vc"].assess({search40: Outcome(None, "solver failed at t = 1e-5 s")})
     assert failed.status == MISSING and failed.violation == MISSING_VIOLATION
     assert "solver failed" in failed.text and not failed.holds
+
+
+class ThresholdAt:
+    """A stand-in for the drop-weight evaluator: the tablet ignites at and above
+    ``threshold`` m/s, first at G by the crack, 40 us after impact."""
+
+    threshold = 4.2
+
+    @classmethod
+    def from_parameters(cls, params, *, cells, duration_s):
+        return cls()
+
+    def __call__(self, v: float) -> Evaluation:
+        return ev(v, {"G": 4e-5} if v >= self.threshold else None)
+
+
+@pytest.mark.parametrize(("threshold", "status", "value", "violation"), [
+    (4.2, "ok", 4.2, 0.0),       # inside the bracket: the bisection's midpoint, to tol
+    (0.5, "low ignites", 1.0, 6.0),        # censored at low = 1: at least (4 - 1) / 0.5
+    (20.0, "high does not ignite", 12.0, 15.0),  # censored at high = 12
+])
+def test_a_search_is_measured_through_its_record(tmp_path, monkeypatch, threshold, status,
+                                                 value, violation):
+    monkeypatch.setattr("criteria.dropweight.DropWeightEvaluator", ThresholdAt)
+    monkeypatch.setattr(ThresholdAt, "threshold", threshold)
+    (vc,) = load_targets(write(tmp_path, BASE), cells=8).targets[:1]
+    (search,) = vc.experiments
+    record = search(load_parameters())
+    assert record.status == status
+    a = vc.assess({search: Outcome(record)})
+    assert a.value == pytest.approx(value, abs=0.025) and a.violation == pytest.approx(
+        violation, abs=0.05)
+    if status != "ok":
+        assert record.message.startswith(("low = 1 m/s ignites", "high = 12 m/s does not"))
+        assert a.status == CENSORED
 
 
 def first_ignition_target(tmp_path, expect):
@@ -223,7 +258,7 @@ source = "[D] numerical"
 def test_the_drop_weight_targets_take_the_command_cells_unless_they_set_their_own(tmp_path):
     targets = {t.name: t for t in load_targets(write(tmp_path, BASE), cells=20,
                                                duration_s=200e-6).targets}
-    assert targets["vc"].experiments == (Search(20, 200e-6, 1.0, 12.0, 0.05),)
+    assert targets["vc"].experiments == (DropWeightSearch(20, 200e-6, 1.0, 12.0, 0.05),)
     assert [s.cells for s in targets["spread"].experiments] == [40, 80]
 
 

@@ -76,8 +76,11 @@ def test_a_tiny_calibration_writes_every_output_the_same_on_one_and_two_workers(
     assert report["targets"]["tensile"]["value"] == pytest.approx(
         3.0 * report["moved"]["eos.p_spall"]["value"], rel=1e-4)
     table = pd.read_csv(out / "calibration.csv")
-    assert list(table.columns[:7]) == ["candidate", "phase", "complete", "score",
-                                       "eos.p_spall [Pa]", "crack.mu_s [1]", "crack.mu_d [1]"]
+    assert list(table.columns[:8]) == ["candidate", "phase", "complete", "score",
+                                       "stage_a_score", "eos.p_spall [Pa]", "crack.mu_s [1]",
+                                       "crack.mu_d [1]"]
+    # cheap targets only: every candidate is complete after stage A
+    assert (table["stage_a_score"] == table["score"]).all()
     assert {"tensile [Pa]", "tensile violation", "quiet", "quiet violation"} <= set(table)
     assert len(table) == report["search"]["candidates"] and table["complete"].all()
     assert (table["crack.mu_d [1]"] <= table["crack.mu_s [1]"]).all()

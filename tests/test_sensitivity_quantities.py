@@ -65,6 +65,7 @@ class StandIn:
 @pytest.fixture
 def stand_in(monkeypatch):
     monkeypatch.setattr("criteria.sensitivity.quantities.DropWeightEvaluator", StandIn)
+    monkeypatch.setattr("criteria.dropweight.DropWeightEvaluator", StandIn)  # in the searches
 
 
 def test_point_peaks_are_the_largest_over_the_points_and_name_where(stand_in):

@@ -8,8 +8,9 @@ each one once per candidate set, and let several targets read the same run:
 
 - :class:`PointTest`: one ready-made material-point test (``pbxmat point --test ...``), with
   or without the hot spots;
-- :class:`Search`: one critical-velocity search on the drop-weight model
-  (``pbxmat critical-velocity``: :func:`criteria.critical_velocity.critical_velocity` with
+- :class:`criteria.dropweight.DropWeightSearch`: one critical-velocity search on the
+  drop-weight model (``pbxmat critical-velocity``:
+  :func:`criteria.critical_velocity.critical_velocity` with
   :class:`criteria.dropweight.DropWeightEvaluator`, one worker: a bisection);
 - :class:`Shot`: one drop-weight run at one velocity (``pbxmat sweep``'s verdict), a scan's
   point.
@@ -47,8 +48,8 @@ from typing import Any
 
 import numpy as np
 
-from criteria.critical_velocity import MIN_TOL, BracketError, Evaluation, critical_velocity
-from criteria.dropweight import DropWeightEvaluator
+from criteria.critical_velocity import MIN_TOL, Evaluation
+from criteria.dropweight import DropWeightEvaluator, DropWeightSearch, SearchRecord
 from criteria.executor import Outcome
 from criteria.monotone import monotonicity
 from pbxmat.dropweight.column import MAX_DURATION, MAX_VELOCITY
@@ -136,73 +137,6 @@ class PointTest:
 
 
 @dataclass(frozen=True)
-class SearchRecord:
-    """What a :class:`Search` keeps: the outcome and every evaluation it made.
-
-    Attributes
-    ----------
-    status : str
-        "ok", or "low ignites" / "high does not ignite" (the bracket does not hold).
-    critical_m_s : float or None
-        The critical velocity (bracket midpoint) when "ok" [m/s].
-    bracket_m_s : (float, float)
-        The final bracket when "ok", else the given one [m/s].
-    evaluations : tuple of Evaluation
-        In the order the search made them, each with its point records
-        (``payload["points"]``).
-    """
-
-    status: str
-    critical_m_s: float | None
-    bracket_m_s: tuple[float, float]
-    evaluations: tuple[Evaluation, ...]
-
-    def lowest_igniting(self) -> Evaluation | None:
-        """The lowest igniting velocity the search evaluated (the final bracket's upper end
-        when "ok"), or None when none ignited."""
-        lit = [e for e in self.evaluations if e.ignited]
-        return min(lit, key=lambda e: e.velocity_m_s) if lit else None
-
-
-@dataclass(frozen=True)
-class Search:
-    """One critical-velocity search (``pbxmat critical-velocity --workers 1 --cells C --low L
-    --high H --tol T --duration D``): a bisection, whatever the executor's workers, so the
-    answer does not depend on them.
-
-    Attributes
-    ----------
-    cells : int
-    duration_s : float
-        [s]
-    low, high, tol : float
-        The bracket and its final width [m/s].
-    """
-
-    cells: int
-    duration_s: float
-    low: float
-    high: float
-    tol: float
-
-    def describe(self) -> str:
-        return (f"pbxmat critical-velocity --workers 1 --cells {self.cells} --duration "
-                f"{self.duration_s:g} --low {self.low:g} --high {self.high:g} --tol {self.tol:g}")
-
-    def __call__(self, params: Parameters) -> SearchRecord:
-        evaluate = DropWeightEvaluator.from_parameters(params, cells=self.cells,
-                                                       duration_s=self.duration_s)
-        try:
-            r = critical_velocity(evaluate, self.low, self.high, self.tol,
-                                  params.apparatus.M_hammer, workers=1, progress=False)
-        except BracketError as exc:
-            status = "low ignites" if exc.end == "low" else "high does not ignite"
-            return SearchRecord(status, None, (self.low, self.high), exc.evaluations)
-        return SearchRecord("ok", r.critical_velocity_m_s, (r.low_m_s, r.high_m_s),
-                            r.evaluations)
-
-
-@dataclass(frozen=True)
 class Shot:
     """One drop-weight run and its verdict at ``velocity_m_s`` (``pbxmat sweep --velocities
     V --cells C``), a point of a velocity scan."""
@@ -221,7 +155,7 @@ class Shot:
         return evaluate(self.velocity_m_s)
 
 
-Experiment = PointTest | Search | Shot
+Experiment = PointTest | DropWeightSearch | Shot
 
 
 # -- settings -----------------------------------------------------------------------------------
@@ -308,8 +242,8 @@ SEARCH_SETTINGS = {"cells": CELLS, "duration": DURATION, "low": _velocity(1.0),
                                                            unit="m/s")}
 
 
-def _search(settings: Mapping[str, Any], cells: int | None = None) -> Search:
-    return Search(settings["cells"] if cells is None else cells, settings["duration"],
+def _search(settings: Mapping[str, Any], cells: int | None = None) -> DropWeightSearch:
+    return DropWeightSearch(settings["cells"] if cells is None else cells, settings["duration"],
                   settings["low"], settings["high"], settings["tol"])
 
 

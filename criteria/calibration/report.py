@@ -20,14 +20,15 @@ def _value_column(target: Any) -> str:
 
 
 def candidates_table(result: CalibrationResult) -> pd.DataFrame:
-    """One row per candidate, in the order made: candidate, phase, complete, score, the lever
-    values [SI], each target's value (band targets: the number in its unit, empty when missing;
-    expectation targets: the outcome's text) and violation, and notes (censored and missing
-    targets, solver failures)."""
+    """One row per candidate, in the order made: candidate, phase, complete, score (a lower bound
+    when not complete), stage_a_score (its cheap and medium targets), the lever values [SI],
+    each target's value (band targets: the number in its unit, empty when missing; expectation
+    targets: the outcome's text) and violation, and notes (censored and missing targets, solver
+    failures)."""
     rows = []
     for c in result.candidates:
         row: dict[str, Any] = {"candidate": c.index, "phase": c.phase, "complete": c.complete,
-                               "score": c.score}
+                               "score": c.score, "stage_a_score": c.stage_a}
         for lever in result.box.levers:
             row[f"{lever.name} [{lever.unit}]"] = c.values[lever.name]
         notes = []

@@ -28,8 +28,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from criteria.critical_velocity import BracketError, Evaluation, critical_velocity
-from criteria.dropweight import DropWeightEvaluator
+from criteria.critical_velocity import Evaluation
+from criteria.dropweight import DropWeightEvaluator, DropWeightSearch
 from pbxmat.dropweight.column import MAX_VELOCITY
 from pbxmat.errors import InputError, require_positive
 from pbxmat.parameters import Parameters
@@ -217,17 +217,14 @@ class CriticalVelocity:
                 "evaluations")
 
     def __call__(self, params: Parameters) -> SampleValue:
-        evaluate = DropWeightEvaluator.from_parameters(params, cells=self.cells,
-                                                       duration_s=self.duration_s)
-        try:
-            r = critical_velocity(evaluate, self.low, self.high, self.tol,
-                                  params.apparatus.M_hammer, workers=1, progress=False)
-        except BracketError as exc:
-            return SampleValue(None, OUTSIDE_BRACKET, str(exc))
-        return SampleValue(r.critical_velocity_m_s, detail={
-            "bracket_low [m/s]": r.low_m_s, "bracket_high [m/s]": r.high_m_s,
-            "first_ignition_point": r.first_ignition_point, "mechanism": r.mechanism,
-            "evaluations": r.n_evaluated})
+        r = DropWeightSearch(self.cells, self.duration_s, self.low, self.high, self.tol)(params)
+        if r.status != "ok":
+            return SampleValue(None, OUTSIDE_BRACKET, r.message)
+        first = r.lowest_igniting()  # the final bracket's upper end
+        return SampleValue(r.critical_m_s, detail={
+            "bracket_low [m/s]": r.bracket_m_s[0], "bracket_high [m/s]": r.bracket_m_s[1],
+            "first_ignition_point": first.first_ignition_point, "mechanism": first.mechanism,
+            "evaluations": len(r.evaluations)})
 
 
 def _velocity(text: str, where: str) -> float:
