@@ -42,6 +42,7 @@ that fails in a solver leaves the quantities that need it **missing**.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -56,7 +57,7 @@ from pbxmat.dropweight.column import MAX_DURATION, MAX_VELOCITY
 from pbxmat.dropweight.points import LINES
 from pbxmat.errors import InputError
 from pbxmat.parameters import Parameters
-from pbxmat.point.driver import DEFAULT_N_OUT, TEST_AXIS
+from pbxmat.point.driver import DEFAULT_N_OUT, TEST_AXIS, run_test
 from pbxmat.point.hotspots import SITES
 from pbxmat.point.loading import MAX_CONFINEMENT, RATE_RANGE, TESTS
 
@@ -124,8 +125,6 @@ class PointTest:
                 f"{self.strain:g}{extra} --n-out {self.n_out}{hot}")
 
     def __call__(self, params: Parameters) -> PointRecord:
-        from pbxmat.point.driver import run_test  # the driver pulls in the material model
-
         result = run_test(params, self.test, rate=self.rate, strain=self.strain,
                           confinement=self.confinement, n_out=self.n_out,
                           hotspots=self.hotspots, burn=False)
@@ -243,8 +242,9 @@ SEARCH_SETTINGS = {"cells": CELLS, "duration": DURATION, "low": _velocity(1.0),
 
 
 def _search(settings: Mapping[str, Any], cells: int | None = None) -> DropWeightSearch:
-    return DropWeightSearch(settings["cells"] if cells is None else cells, settings["duration"],
-                  settings["low"], settings["high"], settings["tol"])
+    return DropWeightSearch(settings["cells"] if cells is None else cells,
+                            settings["duration"], settings["low"], settings["high"],
+                            settings["tol"])
 
 
 def check_search_bracket(settings: Mapping[str, Any], where: str) -> None:
@@ -309,7 +309,7 @@ def _censored_velocity(record: SearchRecord) -> float:
     return lo if record.status == "low ignites" else hi
 
 
-class Quantity:
+class Quantity(ABC):
     """A quantity (module docstring): its unit, kind, tier, settings and reduction.
 
     Subclasses set ``name``, ``unit`` ("" for an expectation), ``kind`` ("band" or
@@ -324,19 +324,22 @@ class Quantity:
     definition = ""
     settings: Mapping[str, Setting] = {}
 
-    def check_settings(self, settings: Mapping[str, Any], where: str) -> None:
+    def check_settings(self, settings: Mapping[str, Any], where: str) -> None:  # noqa: B027
         """Cross-checks of the settings beyond each key's own range (none by default)."""
 
     def check_expect(self, expect: Any, where: str) -> Any:
-        """The normalised expectation of an expectation quantity (one InputError line)."""
-        raise NotImplementedError
+        """The normalised expectation of an expectation quantity (one InputError line); the
+        expectation quantities define it (the loader asks only them)."""
+        raise TypeError(f"{self.name} is a band quantity: it has no expectation")
 
+    @abstractmethod
     def experiments(self, settings: Mapping[str, Any]) -> tuple[Experiment, ...]:
-        raise NotImplementedError
+        """The runs the quantity needs, for its (validated) settings."""
 
+    @abstractmethod
     def reduce(self, settings: Mapping[str, Any], results: Mapping[Any, Outcome],
                expect: Any) -> Measurement:
-        raise NotImplementedError
+        """The measurement from the records (raises _Missing through :func:`_record`)."""
 
     def measure(self, settings: Mapping[str, Any], results: Mapping[Any, Outcome],
                 expect: Any = None) -> Measurement:
@@ -463,8 +466,9 @@ class _PointStrength(Quantity):
         return (PointTest(self.test, settings["rate"], settings["strain"],
                           n_out=settings["n_out"]),)
 
+    @abstractmethod
     def peak(self, record: PointRecord) -> float:
-        raise NotImplementedError
+        """The strength the record gives [Pa]."""
 
     def reduce(self, settings: Mapping[str, Any], results: Mapping[Any, Outcome],
                expect: Any) -> Measurement:
