@@ -89,7 +89,8 @@ def test_the_shipped_v4_levers_validate_with_their_ranges():
     box = check_levers(read_levers(V4), PARAMS)
     ranges = {lv.name: (lv.low, lv.high) for lv in box.levers}
     assert ranges == {
-        "hotspot.kappa_v": (1.0, 5.0), "plasticity.alpha_p": (0.0, 0.6),
+        "hotspot.kappa_v": (1.0, 5.0), "hotspot.beta_p": (0.0, 3.0), "hotspot.a_p": (0.02, 1.0),
+        "plasticity.alpha_p": (0.0, 0.6),
         "plasticity.sigma0": (10e6, 300e6), "plasticity.h": (0.0, 200e6),
         "crack.c_init": (20e-6, 120e-6), "crack.K0": (1e5, 5e5), "crack.mu_s": (0.2, 0.7),
         "crack.mu_d": (0.1, "crack.mu_s"), "friction.mu_wall": (0.3, 0.5),
