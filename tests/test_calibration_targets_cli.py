@@ -12,6 +12,8 @@ import pytest
 from click.testing import CliRunner
 
 from cli import main
+from criteria.calibration.targets import load_targets
+from criteria.executor import Outcome
 from pbxmat.parameters import load_parameters
 
 TARGETS = """
@@ -149,3 +151,50 @@ def test_the_two_modes_are_exclusive(tmp_path, monkeypatch, argv, message):
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], lines
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_search_targets_read_what_the_critical_velocity_command_prints(tmp_path):
+    """The medium targets measure a search made by the code of `pbxmat critical-velocity
+    --workers 1` (a small column: 8 cells, 100 us, tol 1 m/s)."""
+    text = """
+[targets.vc]
+quantity = "critical-velocity"
+settings = { tol = 1.0 }
+unit = "m/s"
+band = { low = 4.0, high = 4.5 }
+weight = 1.0
+source = "[P] paper"
+
+[targets.first]
+quantity = "first-ignition"
+settings = { tol = 1.0 }
+expect = { line = "L2", mechanism = "crack" }
+weight = 1.0
+source = "[P] paper"
+
+[targets.delay]
+quantity = "ignition-time"
+settings = { tol = 1.0 }
+unit = "s"
+band = { low = 60.0e-6, high = 150.0e-6 }
+weight = 1.0
+source = "[L] Bowden & Gurton"
+"""
+    (tmp_path / "t.toml").write_text(text)
+    targets = load_targets(tmp_path / "t.toml", cells=8, duration_s=100e-6)
+    (search,) = targets.experiments()
+    record = search(load_parameters())
+    got = {t.name: t.assess({search: Outcome(record)})
+           for t in targets.targets}
+    result = CliRunner().invoke(main, ["critical-velocity", "--workers", "1", "--cells", "8",
+                                       "--duration", "1e-4", "--tol", "1", "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert got["vc"].value == summary["critical_velocity_m_s"]
+    high = next(e for e in summary["evaluations"]
+                if e["velocity_m_s"] == summary["bracket_m_s"][1])
+    assert got["delay"].value == high["ignition_time_s"]
+    point, mechanism = summary["first_ignition_point"], summary["mechanism"]
+    assert got["first"].text.startswith(f"{point} {mechanism} ")
+    expected = ((point not in ("E", "F", "G")) + (mechanism != "crack")) / 2
+    assert got["first"].violation == expected
