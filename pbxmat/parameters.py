@@ -33,11 +33,16 @@ from pbxmat.errors import InputError
 def shipped_file(name: str) -> Path:
     """A file of the shipped data (the repository's data/ folder, installed as the package
     ``pbxmat.data``), wherever pbxmat is installed, e.g. ``shipped_file("pbx_hmx95.toml")``;
-    in a checkout used without installing, its data/ folder."""
+    in a checkout (pbxmat/ beside data/ and pyproject.toml), that checkout's data/ folder, so
+    that a second checkout on the path is not served the data of the one installed in
+    editable mode."""
+    root = Path(__file__).resolve().parents[1]
+    if (root / "pyproject.toml").is_file() and (root / "data" / name).is_file():
+        return root / "data" / name
     try:
         return Path(str(files("pbxmat.data").joinpath(name)))
-    except ModuleNotFoundError:  # not installed: pbxmat/ beside data/ in the checkout
-        return Path(__file__).resolve().parents[1] / "data" / name
+    except ModuleNotFoundError:  # not installed, and not a file of the checkout either
+        return root / "data" / name
 
 
 DEFAULT_PARAMETER_FILE = shipped_file("pbx_hmx95.toml")
@@ -418,6 +423,10 @@ def _validate(entries: Mapping[str, Mapping[str, Mapping[str, Any]]], origin: st
         if section not in entries:
             errors.append(f"{origin}: missing section [{section}]")
             continue
+        if not isinstance(entries[section], Mapping):
+            errors.append(f"{origin}: [{section}] must be a table of entries "
+                          "{ value, unit, source }")
+            continue
         out[section] = {}
         for key, field in fields.items():
             dotted = f"{section}.{key}"
@@ -512,6 +521,8 @@ def load_parameters(path: str | Path | None = None,
     file = Path(path) if path is not None else DEFAULT_PARAMETER_FILE
     raw = read_toml_file(file, "parameter file")
     meta = raw.pop("meta", {})
+    if not isinstance(meta, Mapping):
+        raise InputError(f"{file.name}: [meta] must be a table (name, description)")
     params = Parameters(_validate(raw, origin=str(file.name)), meta, file)
     if isinstance(overrides, Mapping):
         pairs = dict(overrides)

@@ -37,6 +37,23 @@ def test_results_come_back_in_input_order_on_every_local_kind():
         assert pool.map(square_after_pause, items) == expected == [x * x for x in items]
 
 
+def test_a_pool_outlives_the_thread_that_gave_it_its_first_task():
+    """The workers are forked when the executor opens, not by the first caller's thread: a
+    worker dies with the thread that forked it (PR_SET_PDEATHSIG), and callers hand tasks from
+    threads of their own (the side-by-side local runs of pbxmat calibrate --targets)."""
+    import threading
+
+    with open_executor(None, 2) as pool:
+        got = []
+        caller = threading.Thread(target=lambda: got.append(pool.map(square_after_pause,
+                                                                     [0, 1])))
+        caller.start()
+        caller.join()
+        assert got == [[0, 1]]
+        # the first caller's thread has ended; its tasks' workers are still there
+        assert pool.map(square_after_pause, [2, 3, 4]) == [4, 9, 16]
+
+
 def test_solver_failures_are_recorded_not_raised():
     with open_executor(None, 2) as pool:
         out = list(pool.outcomes(fails_at_two, [1, 2, 3]))
