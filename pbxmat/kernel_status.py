@@ -20,3 +20,5 @@ TOO_STIFF = 4
 FRICTION_FAILED = 5
 #: the column's sample buffer is full (its time step grew beyond the buffer's margin)
 SAMPLES_FULL = 6
+#: the r-z model's node velocities turned non-finite
+NODES_NON_FINITE = 7

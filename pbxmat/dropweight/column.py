@@ -29,7 +29,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -47,8 +48,9 @@ from pbxmat.dropweight.chain import (
     wall_friction_step,
 )
 from pbxmat.dropweight.friction import face_friction_power, wall_shear_bound
-from pbxmat.dropweight.ledger import ledger_from_samples
+from pbxmat.dropweight.ledger import LEDGER_TERMS, ledger_from_samples
 from pbxmat.dropweight.limits import MAX_DURATION, MAX_VELOCITY
+from pbxmat.dropweight.result import contact_end
 from pbxmat.dropweight.tablet import (
     TabletSetup,
     TabletState,
@@ -78,6 +80,9 @@ from pbxmat.material.update import (
     raise_update_failure,
 )
 from pbxmat.parameters import Parameters
+
+if TYPE_CHECKING:
+    from pbxmat.dropweight.points import PointHistory, PointSpec
 
 Array = NDArray[np.float64]
 CELL_FIELDS = ("eps_zz", "eps_rr", "sigma_zz", "sigma_rr", "pressure", "von_mises", "p_w", "Y_M",
@@ -140,6 +145,33 @@ class ColumnResult:
     material_updates: int
     pillar_cells: int
     apparatus: Apparatus
+    model: str = "column"
+
+    @property
+    def ledger_terms(self) -> tuple[str, ...]:
+        return LEDGER_TERMS
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """The column's settings and counts (summary.json keys)."""
+        return {"model": self.model, "cells": int(self.z0_cells.size),
+                "pillar_cells": self.pillar_cells, "steps": self.steps}
+
+    def point_history(self, name: str, spec: PointSpec, params: Parameters) -> PointHistory:
+        """The history of one monitored point (``pbxmat.dropweight.points``)."""
+        from pbxmat.dropweight.points import column_point_history
+
+        return column_point_history(self, name, spec, params)
+
+    def write_model_outputs(self, directory: Path, interval: float,
+                            marks: dict[str, float]) -> None:
+        """column.csv (per cell and time every ``interval`` [s]) and the z-t maps of pressure
+        and damage; the column marks no extra times."""
+        from pbxmat.dropweight.figures import zt_maps
+        from pbxmat.dropweight.run import column_table
+
+        column_table(self, interval).to_csv(directory / "column.csv", index=False)
+        zt_maps(self, directory)
 
 
 class ColumnSetup(NamedTuple):
@@ -361,7 +393,8 @@ def advance_column(cs: ColumnSetup, c: Chain, ts: TabletSetup, tab: TabletState,
         st.clock[_STEPS] += 1
 
 
-def _check(name: str, value: float, lo: float, hi: float, unit: str) -> None:
+def check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
+    """One InputError line unless lo < value <= hi (finite)."""
     if not (math.isfinite(value) and lo < value <= hi):
         raise InputError(f"{name} = {value!r}: allowed {lo:g} < {name} <= {hi:g} [{unit}]")
 
@@ -382,13 +415,6 @@ def _cell_histories(st: ColumnState, k: int, z0_cells: Array) -> dict[str, Array
               "p_w": st.s_p_w[:k], "Y_M": st.s_Y_M[:k], "damage": st.s_damage[:k],
               "crack_radius": st.s_crack[:k], "T_bulk": st.s_T_bulk[:k]}
     return {key: np.ascontiguousarray(fields[key]) for key in CELL_FIELDS}
-
-
-def _contact_end(times: Array, force: Array, releases: Array) -> float | None:
-    """First release of the hammer after its peak force [s], None if it never comes."""
-    t_peak = times[int(np.argmax(force))]
-    later = releases[releases > t_peak]
-    return float(later[0]) if later.size else None
 
 
 def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | None = None, *,
@@ -446,10 +472,10 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
     SolverError
         The material state turned non-finite, or a control or friction update failed.
     """
-    _check("velocity", velocity, 0.0, MAX_VELOCITY, "m/s")
-    _check("duration", duration, 0.0, MAX_DURATION, "s")
-    _check("cfl", cfl, 0.0, 1.0, "-")
-    _check("sample_interval", sample_interval, 0.0, duration, "s")
+    check_range("velocity", velocity, 0.0, MAX_VELOCITY, "m/s")
+    check_range("duration", duration, 0.0, MAX_DURATION, "s")
+    check_range("cfl", cfl, 0.0, 1.0, "-")
+    check_range("sample_interval", sample_interval, 0.0, duration, "s")
     if not (isinstance(cells, (int, np.integer)) and 4 <= cells <= 2000):
         raise InputError(f"cells = {cells!r}: allowed 4 <= cells <= 2000 (integer)")
     if not (isinstance(material_every, (int, np.integer)) and 1 <= material_every <= 64):
@@ -516,7 +542,7 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
                 "displacement": st.s_displacement[:k].copy()},
         energy=ledger_from_samples(times, raw, EK), z0_cells=z0_cells, z0_nodes=z0_nodes,
         EK=EK, velocity=float(velocity),
-        contact_time=_contact_end(times, force, chain.releases[:chain.n_releases[0]]),
+        contact_time=contact_end(times, force, chain.releases[:chain.n_releases[0]]),
         steps=int(st.clock[_STEPS]), substeps=int(tab.points.count[SUBSTEPS]),
         material_updates=int(tab.points.count[UPDATES]), pillar_cells=n_p, apparatus=app)
 
