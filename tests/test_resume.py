@@ -188,6 +188,22 @@ def test_calibrate_resumes_after_sigterm(tmp_path):
                  status=1)
 
 
+def test_calibrate_to_targets_resumes_after_ctrl_c(tmp_path, tmp_path_factory):
+    """Two local runs side by side on two workers, both recording into the journal."""
+    inputs = tmp_path_factory.mktemp("inputs")
+    (inputs / "targets.toml").write_text(
+        '[targets.tensile]\nquantity = "tensile-strength"\n'
+        'settings = { rate = 1.0e4, strain = 0.01, n_out = 21 }\nunit = "Pa"\n'
+        'band = { low = 4.5e6, high = 6.0e6 }\nweight = 1.0\nsource = "[D] 3 p_spall"\n')
+    (inputs / "levers.toml").write_text(
+        '[eos]\np_spall = { low = 0.5e6, high = 5.0e6, unit = "Pa" }\n'
+        '[friction]\nmu_wall = { low = 0.3, high = 0.5, unit = "1" }\n')
+    argv = ["calibrate", "--targets", str(inputs / "targets.toml"), "--levers",
+            str(inputs / "levers.toml"), "--n-design", "4", "--starts", "2", "--max-evals", "8",
+            "--workers", "2", "-p", "crack.K0=1e8"]
+    check_resume(tmp_path, argv, random.Random("targets").randint(2, 16), "SIGINT")
+
+
 def test_a_journal_of_another_code_version_is_refused(tmp_path, monkeypatch):
     argv = ["sweep", "--velocities", "3,4", *TINY, "--workers", "1"]
     out = tmp_path / "run"
