@@ -289,8 +289,14 @@ def open_executor(scheduler: str | None = None, workers: int = 1,
         if prepare is not None and "fork" in methods:
             prepare()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        executor = Executor("pool", workers, pool=ProcessPoolExecutor(
-            workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(),)))
+        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
+                                   initargs=(os.getpid(),))
+        # the first task forks the workers (all of them with fork): fork them here, in the
+        # thread that opens the executor, because PR_SET_PDEATHSIG ends a worker with the
+        # thread that forked it, and a caller's own short-lived thread (the side-by-side local
+        # runs of a target calibration) would take the workers with it when it ends
+        pool.submit(int).result()
+        executor = Executor("pool", workers, pool=pool)
     else:
         executor = Executor("serial", 1)
     executor.journal = journal

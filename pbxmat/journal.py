@@ -39,6 +39,7 @@ import hashlib
 import os
 import pickle
 import struct
+import threading
 import types
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path, PurePath
@@ -165,6 +166,8 @@ class Journal:
         self._records = records
         self._handle = handle
         self.recovered = len(records)
+        # the local runs of a target calibration record from threads of their own
+        self._lock = threading.Lock()
 
     @classmethod
     def open(cls, path: str | os.PathLike[str], inputs: Mapping[str, Any], *,
@@ -241,12 +244,14 @@ class Journal:
         return len(self._records)
 
     def record(self, key: str, value: Any) -> None:
-        """Add one finished evaluation, written through to the file at once."""
-        if key in self._records:
-            return
-        self._handle.write(_frame(pickle.dumps((key, value), protocol=pickle.HIGHEST_PROTOCOL)))
-        self._handle.flush()
-        self._records[key] = value
+        """Add one finished evaluation, written through to the file at once (thread-safe)."""
+        with self._lock:
+            if key in self._records:
+                return
+            self._handle.write(_frame(pickle.dumps((key, value),
+                                                   protocol=pickle.HIGHEST_PROTOCOL)))
+            self._handle.flush()
+            self._records[key] = value
 
     def imap(self, fn: Callable[[Any], Any], items: Iterable[Any],
              compute: Callable[[Callable[[Any], Any], list[Any]], Iterator[Any]]) -> Iterator[Any]:
