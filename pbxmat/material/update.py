@@ -324,7 +324,7 @@ def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
         hi = min(2.0 * hi, cap)
         f_hi = _step_at(m, y, D, dt, base, hi, direction, info1, ydot, y1, terms1)
     if f_hi >= 0.0:
-        return  # the floor of the porosity bounds the step: the state at the cap
+        return  # the cap (the porosity's floor, the deviator's zero) bounds the step
     side = 0
     for _ in range(PLASTIC_MAX_ITER):
         q = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
