@@ -227,6 +227,23 @@ def slip(sigma1: float, sigma3: float, c: float, mu: float, K: MaterialConstants
 
 
 @njit(cache=True)
+def explicit_stiffness(K: MaterialConstants) -> float:
+    """The stiffness rate [1/s] of the state's rates without the plastic flow: the fastest Maxwell
+    element and the lags of tau_rate (LAG_STIFFNESS / tau_rate; docs/model.md, "runaway
+    guards")."""
+    return max(K.r_max, LAG_STIFFNESS / K.tau_rate)
+
+
+@njit(cache=True)
+def plastic_stiffness(G_eff: float, eps_p_dot: float, Y_M: float, K: MaterialConstants) -> float:
+    """The stiffness rate [1/s] of the overstress law at the matrix plastic strain rate eps_p_dot
+    [1/s], flow stress Y_M [Pa] and effective shear modulus G_eff [Pa]: 3 G_eff eps_p_dot /
+    (C_JC Y_M), the rate at which the plastic flow relaxes its own overstress (docs/model.md,
+    "runaway guards")."""
+    return 3.0 * G_eff * eps_p_dot / (K.C_JC * max(Y_M, 1.0))
+
+
+@njit(cache=True)
 def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.ndarray) -> None:
     """Everything in the rates of the state y (STATE_SIZE,) that does not depend on the strain
     rate, written into the ``INFO_LAYOUT`` row ``info`` (its strain-rate slots are left as
@@ -251,13 +268,17 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
     for j in range(3):
         sigma[j] -= pres
     sigma_e = math.sqrt(1.5 * max(double_dot(s, s), 0.0))
-    f_star = min(y[S_FC] + y[S_FSH], K.f_star_max)
+    # the porosity that can collapse, f_c above its floor, carries the Gurson surface's pressure
+    # term; the shear damage f_sh softens it at its p = 0 value (docs/model.md section 4)
+    f_void = max(y[S_FC] - K.f_min, 0.0)
+    f_star = min(f_void + max(y[S_FSH], 0.0), K.f_star_max)
+    f_void = min(f_void, f_star)
 
     # plasticity (docs/model.md section 4)
     D_p = info[I_DP:I_DP + 6]
     eps_p_dot, Y_M, power = gurson.plastic_flow(
-        s, pres, sigma_e, f_star, y[S_EPSP], K.sigma0, K.h, K.n_JC, K.C_JC, K.eps_dot0, K.q1,
-        K.q2, K.q3, K.alpha_p, D_p)
+        s, pres, sigma_e, f_void, f_star - f_void, y[S_EPSP], K.sigma0, K.h, K.n_JC, K.C_JC,
+        K.eps_dot0, K.q1, K.q2, K.q3, K.alpha_p, D_p)
 
     # dominant crack and growth (docs/model.md section 3) under the friction in force (7.1); the
     # crack-speed law sees the lagged rate
@@ -323,8 +344,7 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
     info[I_KT] = rho * dp_drho
     info[I_RHO] = rho
     info[I_WAVE] = rho * dp_drho + 4.0 / 3.0 * G_eff
-    info[I_STIFF] = max(K.r_max, LAG_STIFFNESS / K.tau_rate,
-                        3.0 * G_eff * eps_p_dot / (K.C_JC * max(Y_M, 1.0)))
+    info[I_STIFF] = max(explicit_stiffness(K), plastic_stiffness(G_eff, eps_p_dot, Y_M, K))
     info[I_RATE] = rate_seen
 
 

@@ -41,8 +41,11 @@ from pbxmat.material.tensors import COMPONENTS
 
 #: relative tolerance on the control residual; the iteration ceiling; the residual accepted after
 #: the last iteration (the tangent is exact, so what is left then is round-off, amplified where
-#: cracks have taken the deviatoric stiffness nearly to zero)
-CONTROL_RTOL = 1e-9
+#: cracks have taken the deviatoric stiffness nearly to zero).  The tolerance stays below the
+#: point integration's Jacobian increment (1e-8, ``pbxmat.point.integrators``): a perturbed
+#: state whose residual at the unperturbed solution fell within it would keep that solution,
+#: and its column of the Jacobian would miss the strain rate's response
+CONTROL_RTOL = 1e-12
 CONTROL_MAX_ITER = 4
 CONTROL_ACCEPT = 1e-6
 
@@ -56,7 +59,9 @@ def _converged(res: np.ndarray, a: np.ndarray, b: np.ndarray, D: np.ndarray,
         D_max = max(D_max, abs(D[k]))
     ok = True
     for k in range(6):
-        scale[k] = (abs(a[k]) * (abs(stress_rate[k]) + A * D_max) + abs(b[k] * D[k])
+        # every term of the scale is a magnitude (A = 2 G_eff turns negative at a trial state
+        # beyond the model's range, c < -a_cr, and a negative scale refused even a zero residual)
+        scale[k] = (abs(a[k]) * (abs(stress_rate[k]) + abs(A) * D_max) + abs(b[k] * D[k])
                     + abs(g_dot[k]) + 1e-30)
         if not abs(res[k]) <= tol * scale[k] + 1e-300:
             ok = False

@@ -36,7 +36,7 @@ from pbxmat.errors import InputError, SolverError
 from pbxmat.kernel_cache import cvode_state, specialised
 from pbxmat.kernel_status import OK
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
-from pbxmat.material.state import INFO_SIZE, S_C, STATE_SIZE
+from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
 from pbxmat.sundials_output import counted
@@ -44,9 +44,14 @@ from pbxmat.sundials_output import counted
 DEFAULT_RTOL = 1e-6
 DEFAULT_DT_EXPLICIT = 5e-9
 DEFAULT_DRIFT_TIME = 1e-6
-#: relative increment of the difference-quotient Jacobian, applied to max(|y|, atol / rtol): far
-#: above the control iteration's residual (CONTROL_RTOL = 1e-9), far below the state's scale
-JACOBIAN_INCREMENT = 1e-6
+#: relative increment of the difference-quotient Jacobian, applied to max(|y|, atol / rtol): of
+#: the order of the square root of the double-precision epsilon (the control solve, exact for
+#: the affine stress rate, leaves round-off; its tolerance CONTROL_RTOL = 1e-12 lies below the
+#: increment), and far below the band the overstress law flows in,
+#: C_JC ln(1 + eps_p_dot / eps_dot0) of the flow stress (5e-6 of it at 1e-3 1/s), which a
+#: difference quotient across the yield surface's kink must not straddle (docs/model.md
+#: appendix A)
+JACOBIAN_INCREMENT = 1e-8
 METHODS = ("cvode", "explicit")
 
 
@@ -84,15 +89,37 @@ def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction:
 
 
 @njit(cache=True)
+def range_violation(y: np.ndarray, f_c_slack: float) -> int:
+    """The first slot of the state y (STATE_SIZE,) outside the range the model is defined in
+    (docs/model.md sections 1-6: T_b, c and rho positive, 0 <= f_c < 1, f_c allowed to undershoot
+    0 by the integration's own absolute tolerance ``f_c_slack``: a dense matrix at f_c = 0
+    carries round-off of the corrector's linear solves, about 1e-21), or -1."""
+    if not y[S_TB] > 0.0:
+        return S_TB
+    if not y[S_C] > 0.0:
+        return S_C
+    if not y[S_RHO] > 0.0:
+        return S_RHO
+    if not -f_c_slack <= y[S_FC] < 1.0:
+        return S_FC
+    return -1
+
+
+@njit(cache=True)
 def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.ndarray,
                 A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                 burning: np.ndarray, K: MaterialConstants, D: np.ndarray, info: np.ndarray,
-                g: np.ndarray, g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
+                g: np.ndarray, g_dot: np.ndarray,
+                f_c_slack: float) -> tuple[int, int, int, float, float]:
     """Right-hand side yp at time t [s] of n points (flat vectors of n * STATE_SIZE) on their
     paths (``imposed_values`` with ``left``, into the scratch g, g_dot (n, 6)): each point's
     control solved from its last strain rate D (n, 6), updated in place; ``info``
-    (n, INFO_SIZE) gets the points' derived quantities.  Returns the first failed point (or
-    -1), its status and component, as ``pbxmat.point.control.solve_rows``."""
+    (n, INFO_SIZE) gets the points' derived quantities.  A trial state outside the model's range
+    (``range_violation`` with ``f_c_slack``) gets not-a-number rates: CVODE then fails its Newton
+    iteration and retries with a shorter step, instead of solving the control at a state the
+    model is not defined at (a crack radius below zero, whose damage has no meaning).
+    Returns the first failed point (or -1), its status and component, as
+    ``pbxmat.point.control.solve_rows``."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     gi = np.empty(6)
@@ -103,6 +130,9 @@ def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.n
     yi = np.empty(size)
     for i in range(D.shape[0]):
         yi[:] = y[i * size:(i + 1) * size]
+        if range_violation(yi, f_c_slack) >= 0:
+            yp[i * size:(i + 1) * size] = np.nan
+            continue
         _traction_targets(yi, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
         status, comp, _, r, rel = solve_point(yi, D[i], A[i], B[i], gdi, gi, drift_time,
                                               burning[i], K, info[i], yp[i * size:(i + 1) * size])
@@ -116,13 +146,16 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                    A: np.ndarray, B: np.ndarray, traction: np.ndarray, drift_time: float,
                    burning: np.ndarray, K: MaterialConstants, D: np.ndarray,
                    typical: np.ndarray, increment: float, g: np.ndarray,
-                   g_dot: np.ndarray) -> tuple[int, int, int, float, float]:
+                   g_dot: np.ndarray, f_c_slack: float) -> tuple[int, int, int, float, float]:
     """Block-diagonal difference-quotient Jacobian JJ[i, j] = dyp_i / dy_j of ``batch_rates``.
 
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
     increment * max(|y_j|, typical_j)) are solved from the point's current strain rate; the
     unperturbed rates come from the same start, so that the difference sees no control
-    round-off of another start."""
+    round-off of another start.  A perturbation that would leave the model's range is taken
+    backward; the block of a state outside it is zero (its rates are not-a-number,
+    ``batch_rates``, so the Newton iteration fails there and CVODE retries with a shorter step
+    and a new Jacobian; a not-a-number block would poison every retry that reuses it)."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     JJ[:, :] = 0.0
@@ -134,12 +167,17 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     Dj = np.empty(6)
     for i in range(D.shape[0]):
         yi = y[i * size:(i + 1) * size]
+        if range_violation(yi, f_c_slack) >= 0:
+            continue  # a zero block: CVODE's Newton iteration fails on the rates and retries
         yj = yi.copy()
         for j in range(-1, size):
             h = 0.0
             if j >= 0:
                 h = increment * max(abs(yi[j]), typical[j])
                 yj[j] = yi[j] + h
+                if range_violation(yj, f_c_slack) >= 0:  # difference backward at the boundary
+                    h = -h
+                    yj[j] = yi[j] + h
             _traction_targets(yj, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
             Dj[:] = D[i]
             status, comp, _, r, rel = solve_point(yj, Dj, A[i], B[i], gdi, gi, drift_time,
@@ -158,7 +196,8 @@ class _BatchRHS:
     compiled kernels ``batch_rates`` and ``batch_jacobian``."""
 
     def __init__(self, model: MaterialModel, paths: list[LoadingPath], burning: np.ndarray,
-                 drift_time: float, typical: np.ndarray, names: list[str] | None = None) -> None:
+                 drift_time: float, typical: np.ndarray, f_c_slack: float,
+                 names: list[str] | None = None) -> None:
         self.model = model
         self.constants = model.constants
         self.n = len(paths)
@@ -182,10 +221,10 @@ class _BatchRHS:
         self.paths = PathBatch(paths).arrays
         g, g_dot = np.empty((self.n, 6)), np.empty((self.n, 6))  # the kernels' scratch
         self._rate_args = (self.a, self.b, self.traction, self.drift_time, self.burning,
-                           self.constants, self.D, self.info, g, g_dot)
+                           self.constants, self.D, self.info, g, g_dot, f_c_slack)
         self._jacobian_args = (self.a, self.b, self.traction, self.drift_time, self.burning,
                                self.constants, self.D, self.typical, JACOBIAN_INCREMENT, g,
-                               g_dot)
+                               g_dot, f_c_slack)
         # the kernels specialised to CVODE's arguments (its state read-only, the output and
         # the Jacobian writable), skipping numba's type dispatch on every call
         state = cvode_state(self.n * self.size)
@@ -249,17 +288,13 @@ MAX_STRAIN = 2.0
 
 def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list[str],
                       f_c_slack: float) -> None:
-    """States outside their physical range raise a SolverError; f_c may undershoot 0 by the
-    integration's own absolute tolerance ``f_c_slack`` (a dense matrix at f_c = 0 carries
-    round-off of the corrector's linear solves, about 1e-21)."""
-    view = model.layout.view
-    f_c = view(Y, "f_c")
-    for var, bad in (("T_b", view(Y, "T_b") <= 0.0), ("c", view(Y, "c") <= 0.0),
-                     ("rho", view(Y, "rho") <= 0.0),
-                     ("f_c", (f_c < -f_c_slack) | (f_c >= 1.0))):
-        if np.any(bad):
-            i = int(np.nonzero(bad)[0][0])
-            raise SolverError(f"{var} = {view(Y, var)[i]:.6g} left its physical range (the "
+    """States outside the model's range (``range_violation``, f_c allowed ``f_c_slack`` below
+    zero) raise a SolverError."""
+    for i in range(Y.shape[0]):
+        slot = range_violation(Y[i], f_c_slack)
+        if slot >= 0:
+            var = model.layout.names_of_index()[slot]
+            raise SolverError(f"{var} = {Y[i, slot]:.6g} left its physical range (the "
                               "integration has become unstable)", time_s=t, point=names[i],
                               variable=var)
     strain = np.abs(model.strain(Y)).max(axis=1)
@@ -319,16 +354,17 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     size = model.layout.size
     y_start = model.initial_state(n) if y0 is None else np.array(y0, dtype=float)
     burning = np.zeros(n, dtype=bool) if burning is None else np.asarray(burning, dtype=bool)
+    f_c_slack = float(model.absolute_tolerance(scale=rtol / DEFAULT_RTOL)[model.layout["f_c"]][0])
     rhs = _BatchRHS(model, paths, burning, drift_time if method == "cvode"
                     else max(drift_time, 2.0 * dt),
-                    typical=model.absolute_tolerance(scale=1.0 / DEFAULT_RTOL), names=names)
+                    typical=model.absolute_tolerance(scale=1.0 / DEFAULT_RTOL),
+                    f_c_slack=f_c_slack, names=names)
     out = np.empty((n, t_out.size, size))
     D_out = np.empty((n, t_out.size, 6))
     out[:, 0] = y_start
     breaks = np.unique(np.concatenate([p.breakpoints() for p in paths] + [np.empty(0)]))
     start = _time.perf_counter()
     stats: dict = {"method": method}
-    f_c_slack = float(model.absolute_tolerance(scale=rtol / DEFAULT_RTOL)[model.layout["f_c"]][0])
     if method == "cvode":
         atol = np.concatenate([model.absolute_tolerance(scale=rtol / DEFAULT_RTOL,
                                                         strain_rate=p.strain_rate_scale())
