@@ -84,7 +84,10 @@ class PiecewiseForcing:
                 if name not in signed and np.any(np.diff(v) < 0.0):
                     raise InputError(f"hot-spot forcing {name}: its integral must not decrease")
                 # the derivative of the PCHIP in the local power basis of each interval
-                c = PchipInterpolator(self.t, v).derivative().c  # (3, nt - 1): tau^2, tau, 1
+                # (an interval slope of a few 1e-310 overflows scipy's harmonic mean of the
+                # slopes to inf, whose inverse, the node derivative, is then 0 as it should be)
+                with np.errstate(over="ignore"):
+                    c = PchipInterpolator(self.t, v).derivative().c  # (3, nt - 1): tau^2, tau, 1
                 nodes.append(np.append(c[2], c[2, -1] + c[1, -1] * dt[-1]
                                        + c[0, -1] * dt[-1] ** 2))
                 slopes.append(c[1])
