@@ -1,4 +1,4 @@
-"""Calibration study of the critical velocity (docs/validation.md, "Calibration to the paper's
+"""Calibration study of the critical velocity (docs/validation_v3.md, "Calibration to the paper's
 headline"; issue 13 item 5).
 
 A small design of experiments over two or three [C] levers, each search a full critical-velocity
@@ -15,7 +15,7 @@ file given (the shipped defaults by default) and is validated like one.
         --oat "hotspot.kappa_v=[15, 25]" --cells 40   # one lever at a time around the file
 
 brentq assumes a critical velocity continuous in the lever; near the calibrated set it is not
-(docs/validation.md, "Non-monotone verdicts"), so the shipped calibration used the design and
+(docs/validation_v3.md, "Non-monotone verdicts"), so the shipped calibration used the design and
 velocity scans instead.  One-at-a-time rows start with the file's own search ("base").
 
 Searches that do not find a bracket in --low/--high, or whose runs fail, are reported, not

@@ -24,7 +24,7 @@ from criteria.dropweight import DropWeightEvaluator
 from pbxmat.errors import InputError
 from pbxmat.parameters import load_parameters
 
-#: the [C] values docs/model.md section 12 and docs/validation.md name as levers, one at a time
+#: the [C] values docs/model.md section 12 and docs/validation_v3.md name as levers, one at a time
 CHANGES: tuple[dict[str, float], ...] = (
     {},
     {"friction.mu_wall": 0.35},

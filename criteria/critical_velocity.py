@@ -59,7 +59,7 @@ class Evaluation:
     margin : float or None
         Ignition margin (``criteria.margin``): > 0 when ignited, <= 0 when not, continuous on
         each side of the threshold; None when unknown.  Reported, not used to place
-        velocities (docs/validation.md, "The margin and where the search evaluates").
+        velocities (docs/validation_v3.md, "The margin and where the search evaluates").
     """
 
     velocity_m_s: float

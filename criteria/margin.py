@@ -1,5 +1,5 @@
 """Ignition margin of a drop-weight evaluation: how far its hot spots got toward their critical
-event, one continuous number whose sign is the verdict (docs/validation.md, "The margin and
+event, one continuous number whose sign is the verdict (docs/validation_v3.md, "The margin and
 where the search evaluates").
 
 Per monitored point and integrated hot-spot site (crack, void, wall):

@@ -1,4 +1,4 @@
-"""Is the verdict monotone in the impact velocity?  (docs/validation.md, "Non-monotone verdicts")
+"""Is the verdict monotone in the impact velocity?  (docs/validation_v3.md, "Non-monotone verdicts")
 
 Bisection on the impact velocity assumes that a velocity above an igniting one ignites too.  The
 drop-weight model need not obey that: a faster impact loads and unloads the tablet on another
@@ -66,7 +66,7 @@ def describe(summary: dict[str, Any]) -> str:
                       for go, no in summary["contradicting_velocities_m_s"])
     return (f"verdict NOT monotone in velocity: no ignition at {pairs} m/s; mixed band "
             f"{lo:.4g} - {hi:.4g} m/s, lowest igniting velocity found {lo:.4g} m/s "
-            "(docs/validation.md, \"Non-monotone verdicts\")")
+            "(docs/validation_v3.md, \"Non-monotone verdicts\")")
 
 
 def monotonicity(evaluations: Iterable[Verdict]) -> Monotonicity:

@@ -89,7 +89,7 @@ def test_the_search_on_a_recorded_curve_agrees_with_bisection(path, workers):
     """The same bracket as plain bisection to within tol on a monotone curve.  On the high
     corner of calibrated_top4.toml, which ignites at 1 m/s inside a mixed band (0.77-1.75
     m/s), bisection ends with the bracket error; a search whose interior verdicts straddle
-    another transition of the band first ends there, on a verified bracket (docs/validation.md,
+    another transition of the band first ends there, on a verified bracket (docs/validation_v3.md,
     "Commands")."""
     curve = Curve.read(path)
     found, plain = _outcome(curve, workers), _outcome(curve.without_margins(), 1)

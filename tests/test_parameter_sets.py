@@ -1,5 +1,5 @@
 """The shipped parameter set against the starting set it was calibrated from (issue 13 items 5
-and 8; docs/validation.md, "Calibration to the paper's headline").
+and 8; docs/validation_v3.md, "Calibration to the paper's headline").
 
 The fast tests check the bookkeeping: the two files differ in the calibrated values only, each
 inside its documented range and tagged with its target.  The slow tests (``-m slow``, about 25 s
@@ -33,7 +33,7 @@ def test_the_sets_differ_in_the_calibrated_values_only(sets):
 
 
 def test_the_calibrated_crack_ignites_an_unconfined_split_hopkinson_specimen(sets):
-    """The failed cross-check of docs/validation.md ("The calibrated crack hot spot in a
+    """The failed cross-check of docs/validation_v3.md ("The calibrated crack hot spot in a
     compression test"): at 3e3 1/s to 5 % strain the starting set's crack face stays below
     410 K, the calibrated one runs away near its peak stress.  If this starts failing, the
     documented finding has changed: update the page."""

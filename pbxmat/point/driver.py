@@ -8,6 +8,7 @@ returns, per point, a ``PointResult`` with a history table whose columns are nam
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -278,10 +279,10 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
     options = dict(method=method, rtol=rtol, dt=dt)
     model = MaterialModel(params, reactive=reactive)
     names = list(paths)
-    sol = integrate(model, list(paths.values()), t_out, names=names,
-                    record_steps=hotspots, **options)
+    parts = _integrate_jointly(model, paths, t_out, record_steps=hotspots, **options)
     results = {}
-    for i, name in enumerate(names):
+    for name in names:
+        sol, i = parts[name]
         own = MechanicsSolution(sol.t, sol.y[i:i + 1], sol.D[i:i + 1], sol.stats)
         hist = history_table(model, sol.t, sol.y[i], sol.D[i])
         hs = inert = None
@@ -321,6 +322,29 @@ def run_points(params: Parameters, paths: dict[str, LoadingPath], *,
         summary.update(_event_summary(hs))
         results[name] = PointResult(name, hist, summary, own, hs, inert)
     return results
+
+
+def _integrate_jointly(model: MaterialModel, paths: dict[str, LoadingPath], t_out: np.ndarray,
+                       **options: Any) -> dict[str, tuple[MechanicsSolution, int]]:
+    """The points' mechanics: point name -> (its solution, its row in that solution).
+
+    The points are integrated together, one block-diagonal system under one step and Newton
+    control.  That shared control can fail where every point alone integrates (a stiff moment
+    of one point, taken in steps sized for all of them: docs/dropweight.md, "Points integrated
+    together"); the points are then integrated one by one, and a point that fails
+    alone is the one the error names.  Where the joint integration succeeds its result is
+    returned unchanged.
+    """
+    names = list(paths)
+    try:
+        joint = integrate(model, list(paths.values()), t_out, names=names, **options)
+    except SolverError:
+        if len(names) == 1:
+            raise
+    else:
+        return {name: (joint, i) for i, name in enumerate(names)}
+    return {name: (integrate(model, [paths[name]], t_out, names=[name], **options), 0)
+            for name in names}
 
 
 def _distinct(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
