@@ -15,7 +15,7 @@ from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.state import STATE_LAYOUT
 from pbxmat.material.update import make_material
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 
 V = 4.5
 MULTIRATE_TOL = 5e-3  # relative; set from the measured agreement (docs/dropweight.md)
@@ -29,6 +29,11 @@ def frictionless():
 @pytest.fixture(scope="module")
 def params():
     return load_parameters()
+
+
+@pytest.fixture(scope="module")
+def params_v3():
+    return load_parameters(shipped_file("pbx_hmx95_v3.toml"))
 
 
 def _elastic(params, **kw):
@@ -87,14 +92,21 @@ def test_elastic_energy_is_conserved(rigid_run, full_run):
     assert full_run.energy["W_friction_wall"][-1] > 0.01 * full_run.EK  # friction is on
 
 
-def test_sleeve_energy_at_peak_load(rigid_run):
+def test_sleeve_energy_at_peak_load():
     """E_sleeve = p_w^2 / (2 k_sleeve) per lateral area: about 2.3 J at the peak (docs/model.md
     section 10)."""
-    assert rigid_run.energy["E_sleeve"].max() == pytest.approx(2.3, rel=0.05)
+    # 2.3 J is the v3 sleeve's, in contact from the start (clearance 0; v4: 13.9 um)
+    frictionless = load_parameters(shipped_file("pbx_hmx95_v3.toml"),
+                                   overrides={"friction.mu_wall": 0.0, "friction.mu_face": 0.0})
+    run = _elastic(frictionless, cells=40, duration=230e-6, rigid_pillars=True)
+    assert run.energy["E_sleeve"].max() == pytest.approx(2.3, rel=0.05)
 
 
-def test_first_wave_arrival_after_the_transit_times(params):
+def test_first_wave_arrival_after_the_transit_times(params_v3):
     """The first stress reaches the tablet's bottom cell after the pillar and tablet transits."""
+    # the confined wave speed holds for a tablet in contact with its sleeve from the start
+    # (the v3 clearance 0; the v4 tablet's first wave runs laterally free, slower)
+    params = params_v3
     run = _elastic(params, cells=80, duration=4e-6, sample_interval=0.01e-6)
     app, _, c_tab = _spring(params)
     c_st = app.steel_bar_speed
@@ -161,12 +173,14 @@ def test_multirate_update_is_exact_for_the_elastic_tablet(params):
                                    atol=1e-9 * np.abs(ref).max())
 
 
-def test_multirate_update_converges_to_the_per_step_update(params):
+def test_multirate_update_converges_to_the_per_step_update(params_v3):
     """PBX tablet, 32 cells, 100 us at 4.5 m/s: the material updated every 1, 2 and 4 steps
     (at 32 cells 4 steps are 147 ns, inside the lags' 1.5 tau_rate).  The peak pressure, the
-    peak hammer force and the plastic work agree to MULTIRATE_TOL (measured on the shipped set:
+    peak hammer force and the plastic work agree to MULTIRATE_TOL (measured on the v3 set:
     within 5.2e-4, 7.9e-4 and 4.2e-3), and the ledger still closes."""
-    runs = {k: simulate_column(params, V, cells=32, duration=100e-6, material_every=k)
+    # the v3 matrix does not flow stiffly; the v4 matrix's flowing cells close every macro step
+    # after one step (docs/model.md, "Stiff plastic flow in the explicit update")
+    runs = {k: simulate_column(params_v3, V, cells=32, duration=100e-6, material_every=k)
             for k in (1, 2, 4)}
     ref = runs[1]
     assert ref.material_updates == ref.steps

@@ -20,7 +20,7 @@ from pbxmat.dropweight.rz.mesh import (
 from pbxmat.dropweight.rz.model import simulate_rz
 from pbxmat.errors import InputError
 from pbxmat.material.elastic import ElasticTablet
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 
 V = 4.5
 
@@ -171,7 +171,7 @@ def _uniaxial_column(E_c, rho, A, H, n, M, v0, dt, steps):
     return np.array(out)
 
 
-def test_uniaxial_strain_reproduces_the_column(frictionless, monkeypatch):
+def test_uniaxial_strain_reproduces_the_column(monkeypatch):
     """Frictionless, rigid pillars and sleeve, elastic tablet: every element column is the 1D
     column in uniaxial strain while the hammer is on it (after it leaves, the free tablet's
     side releases first in 2D): to round-off against the 1D lumped-mass column at the same
@@ -179,7 +179,9 @@ def test_uniaxial_strain_reproduces_the_column(frictionless, monkeypatch):
     sleeve of 1e14 Pa/m (about the stiffest its control matrices take; its confined modulus is
     0.7 % below the rigid-sleeve lambda + 2 G, which moves the contact time by 0.36 % and the
     ringing's phase by up to 4.5 % of the peak stress)."""
-    p = frictionless
+    # uniaxial strain from the start needs a sleeve without clearance (v3: 0; v4: 13.9 um)
+    p = load_parameters(shipped_file("pbx_hmx95_v3.toml"),
+                        overrides={"friction.mu_wall": 0.0, "friction.mu_face": 0.0})
     h = 0.5e-3
     t = ElasticTablet(p)
     rz = simulate_rz(p, V, t, element_size=h, duration=300e-6, rigid_pillars=True,

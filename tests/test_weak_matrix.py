@@ -13,10 +13,10 @@ from pbxmat.dropweight.tablet import TabletSetup, new_tablet, tablet_start, tabl
 from pbxmat.errors import SolverError
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.update import IMPLICIT, MAX_SUBSTEPS, make_material
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 from pbxmat.point.driver import run_test
 
-#: the v4 cube of weak matrices (docs/model.md section 12.2.1) at the shipped K0 and c_init
+#: the v4 cube of weak matrices (docs/model.md section 12.2.1) at the v3 set's K0 and c_init
 WEAK_CUBE = list(itertools.product((10e6, 15e6, 20e6), (0.0, 10e6, 20e6), (0.0, 0.35, 0.6)))
 
 
@@ -24,7 +24,8 @@ def _weak(sigma0=15e6, h=0.0, alpha_p=None):
     over = {"plasticity.sigma0": sigma0, "plasticity.h": h}
     if alpha_p is not None:
         over["plasticity.alpha_p"] = alpha_p
-    return load_parameters(overrides=over)
+    # the cube and the numbers below were measured with the v3 set's other levers
+    return load_parameters(shipped_file("pbx_hmx95_v3.toml"), overrides=over)
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +36,11 @@ def weak():
 @pytest.fixture(scope="module")
 def params_shipped():
     return load_parameters()
+
+
+@pytest.fixture(scope="module")
+def params_v3():
+    return load_parameters(shipped_file("pbx_hmx95_v3.toml"))
 
 
 def test_the_point_tests_of_every_weak_matrix_converge():
@@ -125,10 +131,11 @@ def test_the_column_runs_the_ends_of_the_weak_range_at_160_cells(sigma0, h):
     assert run.substeps == 0 and run.implicit_steps > 0
 
 
-def test_the_shipped_set_takes_no_implicit_plastic_step(params_shipped):
-    """The shipped matrix (sigma0 150 MPa) never needs the backward-Euler plastic step at
-    4.5 m/s: its column is the forward-Euler update of before, bit for bit."""
-    run = simulate_column(params_shipped, 4.5, cells=40)
+def test_the_v3_set_takes_no_implicit_plastic_step(params_v3):
+    """The v3 matrix (sigma0 150 MPa; the shipped v4 matrix flows and takes it) never needs the
+    backward-Euler plastic step at 4.5 m/s: its column is the forward-Euler update of before,
+    bit for bit."""
+    run = simulate_column(params_v3, 4.5, cells=40)
     assert run.implicit_steps == 0 and run.substeps == 0
 
 
@@ -150,4 +157,26 @@ def test_the_crushed_tablet_at_50_m_s_runs_with_its_ledger_closed(params_shipped
     run = simulate_column(params_shipped, 50.0, cells=20, duration=60e-6)
     assert run.cells["pressure"].max() > 5e9
     assert np.max(np.abs(run.energy["residual"])) < 1e-4 * run.EK
+    assert run.implicit_steps > 0
+
+
+@pytest.mark.parametrize("velocity, cells", [(11.0, 40), (9.25, 8)])
+def test_the_shipped_set_runs_the_column_past_its_first_plastic_collapse(params_shipped,
+                                                                          velocity, cells):
+    """The shipped (v4) matrix at 11 m/s (40 cells) and 9.25 m/s (8 cells), 15 us: the top cell
+    yields under the first wave with its porosity at the floor (before: at 10.8 us the
+    backward-Euler step stopped at the floor and left a flow rate of 2.8e8 1/s, the next step's
+    control took it explicitly, eps_rr jumped to 0.37 and the control matrix went singular; at
+    9.25 m/s the stress turned non-finite at 11.1 us).  The ledger closes, the radial strain
+    stays that of a tablet in its sleeve (from 0 to the clearance plus the sleeve's compliance
+    at the largest radial stress; before: 0.37 and -0.31) and the pressure below 3 GPa."""
+    run = simulate_column(params_shipped, velocity, cells=cells, duration=15e-6)
+    assert run.time[-1] >= 15e-6 - 1e-9
+    assert np.max(np.abs(run.energy["residual"])) < 1e-4 * run.EK
+    app = run.apparatus
+    gap = params_shipped.apparatus.clearance / app.R_tab
+    eps_rr = run.cells["eps_rr"]
+    compliance = np.abs(run.cells["sigma_rr"]).max() / (app.k_sleeve * app.R_tab)
+    assert 0.0 <= eps_rr.min() and eps_rr.max() < gap + 1.5 * compliance
+    assert run.cells["pressure"].max() < 3e9
     assert run.implicit_steps > 0

@@ -148,11 +148,12 @@ class Points(NamedTuple):
 
     y (n, STATE_SIZE) states; terms (n, INFO_SIZE) the state terms of y; info (n, INFO_SIZE) the
     rates info of the state the last update started from, or of y after a macro step
-    (``count[INFO_CURRENT]``); sigma, eps, D (n, 6) stress [Pa], strain [-], strain rate [1/s];
-    the open macro step's start strain m_eps (n, 6), tangent m_T (n, 6, 6) [Pa], D-free stress
-    rate m_r0 (n, 6) [Pa/s] and dissipation rates m_diss (n, 3) [W/m^3]; count (8,) int64 (the
-    slots UPDATES ... IMPLICIT) and m_elapsed (1,) [s] of the open macro step; err (3,): code,
-    point, time [s] of a failure.
+    (``count[INFO_CURRENT]``; :func:`open_macro` leaves a point whose plastic flow is too stiff
+    for forward Euler at the last update's); sigma, eps, D (n, 6) stress [Pa], strain [-],
+    strain rate [1/s]; the open macro step's start strain m_eps (n, 6), tangent m_T (n, 6, 6)
+    [Pa], D-free stress rate m_r0 (n, 6) [Pa/s] and dissipation rates m_diss (n, 3) [W/m^3];
+    count (8,) int64 (the slots UPDATES ... IMPLICIT) and m_elapsed (1,) [s] of the open macro
+    step; err (3,): code, point, time [s] of a failure.
     """
 
     y: np.ndarray
@@ -275,6 +276,69 @@ def _step_at(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.ndar
 
 
 @njit(cache=True)
+def _flow_along(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.ndarray,
+                direction: np.ndarray, g: float, sigma_e: float, Y_M: float, floor_cap: float,
+                info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray, terms1: np.ndarray) -> bool:
+    """The backward-Euler plastic rate of :func:`implicit_plastic_step` along ``direction``
+    from the elastic trial's rate g [1/s], von Mises stress sigma_e and strength Y_M [Pa], the
+    rate capped at floor_cap [1/s] (the porosity's floor); fills info1, ydot, y1, terms1 at it.
+    Returns whether the porosity's floor bounds the step."""
+    K = m.K
+    cap = min(g, floor_cap)
+    third = (direction[0] + direction[1] + direction[2]) / 3.0
+    dev2 = 0.0
+    for k in range(6):
+        d = direction[k] - (third if k < 3 else 0.0)
+        dev2 += d * d if k < 3 else 2.0 * d * d
+    e_dev = math.sqrt(2.0 / 3.0 * dev2)
+    x = math.log1p(g / K.eps_dot0)
+    over = Y_M * K.C_JC * x / (1.0 + K.C_JC * x)
+    hi = cap
+    if e_dev > 0.0:
+        # never past the rate that would take the trial's deviator through zero
+        cap = min(cap, sigma_e / (1.5 * base[I_A] * dt * e_dev))
+        hi = min(cap, over / (1.5 * base[I_A] * dt * e_dev))
+    lo = 0.0
+    f_lo = x
+    f_hi = _step_at(m, y, D, dt, base, hi, direction, info1, ydot, y1, terms1)
+    while f_hi > 0.0 and hi < cap:
+        hi = min(2.0 * hi, cap)
+        f_hi = _step_at(m, y, D, dt, base, hi, direction, info1, ydot, y1, terms1)
+    if f_hi >= 0.0:
+        # the cap (the porosity's floor, the deviator's zero) bounds the step
+        return cap == floor_cap
+    side = 0
+    for _ in range(PLASTIC_MAX_ITER):
+        q = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f_q = _step_at(m, y, D, dt, base, q, direction, info1, ydot, y1, terms1)
+        if abs(f_q) <= PLASTIC_TOL:
+            return False
+        if f_q > 0.0:
+            lo, f_lo = q, f_q
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+        else:
+            hi, f_hi = q, f_q
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
+    # not met within the ceiling: the last iterate, inside the bracket, is the step
+    return False
+
+
+@njit(cache=True)
+def _trial_direction(terms1: np.ndarray, direction: np.ndarray) -> float:
+    """The plastic slots per unit eps_p_dot of the trial state whose terms are in terms1 into
+    direction; returns the trial's eps_p_dot [1/s] (direction untouched where it is 0)."""
+    g = terms1[I_EPDOT]
+    if g > 0.0:
+        for j in range(PLASTIC_SLOTS.size):
+            direction[j] = terms1[PLASTIC_SLOTS[j]] / g
+    return g
+
+
+@njit(cache=True)
 def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
                           info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray,
                           terms1: np.ndarray) -> None:
@@ -288,60 +352,35 @@ def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
     function that decreases in q, bracketed in [0, the trial's rate], narrowed so that the
     porosity stays above its floor and by the rate that brings the trial's deviator back to the
     static strength (the J2 estimate over / (3 G_eff dt e_dev)), and found by the Illinois
-    iteration.  Fills info1 (the step's rates info, plastic slots included, as the dissipation
-    reads it), ydot, y1 and terms1, as a forward-Euler step does; y, D, dt as for euler_point.
+    iteration.  Where the porosity's floor bounds the step and the trial would still flow with
+    its collapsible porosity gone, the step is redone along that trial's direction (no pressure
+    term, no volume change; the porosity left above its floor): the collapse of the last
+    collapsible porosity must not hold the deviator's flow back.  Fills info1 (the step's rates
+    info, plastic slots included, as the dissipation reads it), ydot, y1 and terms1, as a
+    forward-Euler step does; y, D, dt as for euler_point.
     """
     K = m.K
     base = info1.copy()
     direction = np.zeros(PLASTIC_SLOTS.size)
     _step_at(m, y, D, dt, base, 0.0, direction, info1, ydot, y1, terms1)
-    g = terms1[I_EPDOT]
+    g = _trial_direction(terms1, direction)
     if not g > 0.0:
         return  # the elastic trial stays inside the yield surface: an elastic step
-    for j in range(PLASTIC_SLOTS.size):
-        direction[j] = terms1[PLASTIC_SLOTS[j]] / g
-    cap = g
     porosity_rate = direction[8]
+    floor_cap = math.inf
     if porosity_rate < 0.0:
-        cap = min(cap, max(y[S_FC] - K.f_min, 0.0) / (dt * -porosity_rate))
-    third = (direction[0] + direction[1] + direction[2]) / 3.0
-    dev2 = 0.0
-    for k in range(6):
-        d = direction[k] - (third if k < 3 else 0.0)
-        dev2 += d * d if k < 3 else 2.0 * d * d
-    e_dev = math.sqrt(2.0 / 3.0 * dev2)
-    x = math.log1p(g / K.eps_dot0)
-    over = terms1[I_YM] * K.C_JC * x / (1.0 + K.C_JC * x)
-    hi = cap
-    if e_dev > 0.0:
-        # never past the rate that would take the trial's deviator through zero
-        cap = min(cap, terms1[I_SIGE] / (1.5 * base[I_A] * dt * e_dev))
-        hi = min(cap, over / (1.5 * base[I_A] * dt * e_dev))
-    lo = 0.0
-    f_lo = x
-    f_hi = _step_at(m, y, D, dt, base, hi, direction, info1, ydot, y1, terms1)
-    while f_hi > 0.0 and hi < cap:
-        hi = min(2.0 * hi, cap)
-        f_hi = _step_at(m, y, D, dt, base, hi, direction, info1, ydot, y1, terms1)
-    if f_hi >= 0.0:
-        return  # the cap (the porosity's floor, the deviator's zero) bounds the step
-    side = 0
-    for _ in range(PLASTIC_MAX_ITER):
-        q = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        f_q = _step_at(m, y, D, dt, base, q, direction, info1, ydot, y1, terms1)
-        if abs(f_q) <= PLASTIC_TOL:
-            return
-        if f_q > 0.0:
-            lo, f_lo = q, f_q
-            if side == 1:
-                f_hi *= 0.5
-            side = 1
-        else:
-            hi, f_hi = q, f_q
-            if side == -1:
-                f_lo *= 0.5
-            side = -1
-    # not met within the ceiling: the last iterate, inside the bracket, is the step
+        floor_cap = max(y[S_FC] - K.f_min, 0.0) / (dt * -porosity_rate)
+    trial = y1.copy()
+    if not _flow_along(m, y, D, dt, base, direction, g, terms1[I_SIGE], terms1[I_YM], floor_cap,
+                       info1, ydot, y1, terms1):
+        return
+    trial[S_FC] = K.f_min
+    dense = np.empty_like(terms1)
+    terms_of(m, trial, dense)
+    g_dense = _trial_direction(dense, direction)
+    if g_dense > 0.0:
+        _flow_along(m, y, D, dt, base, direction, g_dense, dense[I_SIGE], dense[I_YM], math.inf,
+                    info1, ydot, y1, terms1)
 
 
 @njit(cache=True)
@@ -493,17 +532,24 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
 def open_macro(m: Material, pts: Points, dt: float, every: int) -> bool:
     """Open a macro step of up to ``every`` steps of dt [s] from the current state, unless the
     fastest material rate allows only one (stiffness_rate * k dt <= STIFFNESS_LIMIT); True if
-    it opened."""
+    it opened.  The rates info is made that of the current state first, but for the points
+    whose plastic flow is too stiff for forward Euler over dt (no macro step opens then)."""
     n = pts.y.shape[0]
     if not pts.count[INFO_CURRENT]:
         for i in range(n):
+            if _plastic_stiffness_of(m, pts.terms[i]) * dt > STIFFNESS_LIMIT:
+                # no step takes the explicit rates of a state whose plastic flow forward Euler
+                # cannot follow (no macro step opens on it): the control of the next full
+                # update keeps the last update's rates, its plastic flow backward Euler, as
+                # its predictor
+                continue
             pts.info[i] = pts.terms[i]
             stress_rate_of(m, pts.y[i], pts.info[i], pts.D[i])
         pts.count[INFO_CURRENT] = 1
         pts.count[INFO_VERSION] += 1
     stiff = 0.0
     for i in range(n):
-        stiff = max(stiff, pts.info[i, I_STIFF])
+        stiff = max(stiff, pts.terms[i, I_STIFF])
     stiff *= dt
     k = every
     if stiff > 0.0:
