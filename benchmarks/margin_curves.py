@@ -12,9 +12,10 @@ these curves.  Re-run after a change of the physics or of the shipped parameters
     python benchmarks/margin_curves.py [--sets shipped,literature,top4_low,top4_high]
         [--workers 2] [--out tests/data/margin_curves]
 
-The four sets: the shipped one, data/pbx_hmx95_literature.toml, and the low and high corners
+The four sets: the v3 one ("shipped" when the curves were recorded, data/pbx_hmx95_v3.toml),
+data/pbx_hmx95_literature.toml, and the low and high corners
 of data/sensitivity/calibrated_top4.toml (its four ranges at their lower ends, then at their
-upper ends; everything else shipped).
+upper ends; everything else the v3 set).
 """
 
 from __future__ import annotations
@@ -46,10 +47,10 @@ def corner(which: int) -> dict[str, float]:
 
 
 SETS = {
-    "shipped": lambda: load_parameters(),
+    "shipped": lambda: load_parameters(shipped_file("pbx_hmx95_v3.toml")),
     "literature": lambda: load_parameters(shipped_file("pbx_hmx95_literature.toml")),
-    "top4_low": lambda: load_parameters(overrides=corner(0)),
-    "top4_high": lambda: load_parameters(overrides=corner(1)),
+    "top4_low": lambda: load_parameters(shipped_file("pbx_hmx95_v3.toml"), overrides=corner(0)),
+    "top4_high": lambda: load_parameters(shipped_file("pbx_hmx95_v3.toml"), overrides=corner(1)),
 }
 
 

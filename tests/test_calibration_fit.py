@@ -14,7 +14,7 @@ from pbxmat.calibration.fit import calibrate, parameter_bounds, resolve_names
 from pbxmat.calibration.synthetic import SyntheticTest, write_synthetic
 from pbxmat.errors import InputError
 from pbxmat.output import dumps
-from pbxmat.parameters import Parameters, load_parameters
+from pbxmat.parameters import Parameters, load_parameters, shipped_file
 
 RATES = {"qs": 1.0e-3, "mid": 1.0e2, "hop": 2.0e3}
 TRUE = {"plasticity.sigma0": 120.0e6, "plasticity.h": 80.0e6, "plasticity.C_JC": 0.08}
@@ -49,7 +49,8 @@ def write_curves(tmp_path: Path, params: Parameters, forward, noise: float, seed
 
 @pytest.fixture(scope="module")
 def base() -> Parameters:
-    return load_parameters()
+    # the fitter's truths (TRUE) and bounds are sized around the v3 set's strong matrix
+    return load_parameters(shipped_file("pbx_hmx95_v3.toml"))
 
 
 def test_recovers_known_parameters_within_their_uncertainty(tmp_path: Path,

@@ -94,7 +94,7 @@ def test_the_shipped_v4_levers_validate_with_their_ranges():
         "plasticity.sigma0": (10e6, 300e6), "plasticity.h": (0.0, 200e6),
         "crack.c_init": (20e-6, 120e-6), "crack.K0": (1e5, 5e5), "crack.mu_s": (0.2, 0.7),
         "crack.mu_d": (0.1, "crack.mu_s"), "friction.mu_wall": (0.3, 0.5),
-        "friction.m_f": (0.5, 1.0), "apparatus.clearance": (0.0, 50e-6),
+        "friction.m_f": (0.5, 0.95), "apparatus.clearance": (0.0, 50e-6),
         "thermal.chi": (0.8, 1.0)}
     assert all(lv.source.startswith(("[L]", "[C]")) for lv in box.levers)
     # every corner of the cube is a valid parameter set

@@ -167,16 +167,16 @@ def test_pool_and_dask_local_cluster_give_identical_shots():
 
 
 def test_tiny_real_model_campaign(tmp_path):
-    """Two Bruceton shots of the drop-weight model (8 cells, 60 us): 11 m/s ignites (by a
-    crack hot spot with the shipped set), so the second shot is one step lower; the recorded
-    ignition is the model's."""
+    """Two Bruceton shots of the drop-weight model (8 cells, 60 us): 11 m/s ignites (by the
+    sleeve-wall hot spot with the shipped v4 set), so the second shot is one step lower; the
+    recorded ignition is the model's."""
     out = tmp_path / "real"
     r = invoke(["--design", "bruceton", "--shots", "2", "--start", "11m/s", "--step", "0.1",
                 "--cells", "8", "--duration", "60e-6", "--workers", "1", "--out", str(out)])
     assert r.exit_code == 1  # two shots cannot identify sigma; outputs written
     shots = pd.read_csv(out / "shots.csv")
     assert shots["velocity_m_s"].iloc[0] == pytest.approx(11.0)
-    assert bool(shots["go"].iloc[0]) and shots["mechanism"].iloc[0] == "crack"
+    assert bool(shots["go"].iloc[0]) and shots["mechanism"].iloc[0] == "wall"
     assert 0 < shots["ignition_time_s"].iloc[0] < 60e-6
     assert shots["log10_height_m"].iloc[1] == pytest.approx(shots["log10_height_m"].iloc[0] - 0.1)
     sample = load_scatter(None, PARAMS).sample(2, 1)

@@ -290,9 +290,9 @@ def test_plans_too_small_or_malformed_are_refused(method, n, extra, match):
 
 
 def test_a_combination_that_breaks_a_cross_check_is_refused_before_any_evaluation():
-    # each end is valid beside the other parameter's base value (60 um, 1 mm) ...
+    # each end is valid beside the other parameter's base value (101.5 um, 1 mm) ...
     both = check_ranges([ParameterRange("crack.c_init", 30e-6, 120e-6, "m"),
-                         ParameterRange("crack.a_cr", 70e-6, 1e-3, "m")], PARAMS)
+                         ParameterRange("crack.a_cr", 110e-6, 1e-3, "m")], PARAMS)
     plan = make_plan(both, "morris", 20, seed=1, levels=4)
     assert (plan.X[:, 0] >= plan.X[:, 1]).any()  # ... but some samples cross
     with pytest.raises(InputError, match=r"sample \d+ .*crack.c_init must be below crack.a_cr"):

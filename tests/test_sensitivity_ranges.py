@@ -7,7 +7,7 @@ import pytest
 
 from criteria.sensitivity import ParameterRange, check_ranges, parse_vary, read_ranges
 from pbxmat.errors import InputError
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 
 PARAMS = load_parameters()
 LEVERS = Path(__file__).resolve().parents[1] / "data" / "sensitivity" / "levers.toml"
@@ -71,10 +71,12 @@ def test_the_shipped_levers_file_reads_and_validates_with_sources():
 
 @pytest.mark.parametrize("name", ["calibrated_neighbourhood.toml", "calibrated_top4.toml"])
 def test_the_study_files_hold_the_calibrated_point_inside_their_ranges(name):
-    """The boxes of docs/sensitivity.md section 9 are neighbourhoods of the shipped set."""
-    ranges = check_ranges(read_ranges(LEVERS.with_name(name)), PARAMS)
+    """The boxes of docs/sensitivity.md section 9 are neighbourhoods of the v3 set (the default
+    when the study was run; the files say so)."""
+    v3 = load_parameters(shipped_file("pbx_hmx95_v3.toml"))
+    ranges = check_ranges(read_ranges(LEVERS.with_name(name)), v3)
     assert all(r.source.startswith(("[P]", "[L]", "[C]")) for r in ranges)
-    assert all(r.low <= PARAMS.get(r.name) <= r.high for r in ranges)
+    assert all(r.low <= v3.get(r.name) <= r.high for r in ranges)
 
 
 @pytest.mark.parametrize("text, match", [

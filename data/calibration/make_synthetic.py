@@ -14,9 +14,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from pbxmat.calibration.synthetic import SyntheticTest, write_synthetic
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 
-#: the values the synthetic data are made with (the shipped file starts from 2.8e5 and 150e6)
+#: the values the synthetic data are made with, on the v3 set (which starts from 2.8e5 and 150e6;
+#: the v4 default's weak matrix, sigma0 12.7 MPa, is another material)
 TRUTH = {"crack.K0": 2.0e5, "plasticity.sigma0": 180.0e6}
 
 TESTS = [
@@ -29,7 +30,8 @@ TESTS = [
 def main() -> None:
     """Write the synthetic data set (deterministic: seed 0)."""
     here = Path(__file__).resolve().parent
-    data = write_synthetic(here / "synthetic_pbx_hmx95.csv", load_parameters(), TESTS,
+    base = load_parameters(shipped_file("pbx_hmx95_v3.toml"))
+    data = write_synthetic(here / "synthetic_pbx_hmx95.csv", base, TESTS,
                            truth=TRUTH, n_points=15, noise=0.01, seed=0)
     print(f"wrote {data.path} ({len(data.tests)} tests)")
 
