@@ -38,6 +38,7 @@ from pbxmat.hotspot.mesh import FVMesh
 from pbxmat.hotspot.properties import HotspotProperties
 from pbxmat.kernel_cache import cvode_state, specialised
 from pbxmat.material.thermal import arrhenius_rate
+from pbxmat.step_interpolation import between_steps
 from pbxmat.sundials_output import counted
 
 BANDWIDTH = 2
@@ -454,6 +455,7 @@ def _cvode_rhs(system: HeatSystem) -> Callable[[float, np.ndarray, np.ndarray], 
 
 
 def _event_function(system: HeatSystem, events: Sequence[Event]):
+    """The events' root functions, each terminal: a solve stops at the first root of any."""
     kinds, levels, horizons = _event_arrays(events)
     kernel, c_v, Q_r = system.kernel, system.props.c_v, system.props.Q_r
     values = specialised(heat_events, 0.0, cvode_state(system.size), np.zeros(len(events)),
@@ -462,7 +464,7 @@ def _event_function(system: HeatSystem, events: Sequence[Event]):
     def fn(t: float, state: np.ndarray, out: np.ndarray) -> None:
         values(t, state, out, kernel, kinds, levels, horizons, c_v, Q_r)
 
-    fn.terminal = [False] * len(events)
+    fn.terminal = [True] * len(events)
     fn.direction = [ev.direction for ev in events]
     return fn
 
@@ -512,43 +514,39 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
         options.update(lband=BANDWIDTH, uband=BANDWIDTH)
     if events:
         options.update(eventsfn=_event_function(system, events), num_events=len(events))
-    solver = sun.cvode.CVODE(_cvode_rhs(system), **options)
+    rhs = _cvode_rhs(system)
     calls0 = system.calls
     t_end = float(t_out[-1])
-    out_t = [float(t_out[0])]
-    out_y = [np.array(state0, dtype=float)]
     traj = Trajectory(t=np.empty(0), states=np.empty(0), steps=0)
-    _track_peak(system, traj, out_t[0], out_y[0])
-    nfev_done = njev_done = 0
-    res = solver.init_step(float(t_out[0]), np.array(state0, dtype=float))
-    # one step at a time towards t_end (never past it), each output interpolated inside the
-    # step that passed it, so that the face's peak is seen at CVODE's own steps (not only at
-    # the outputs) and the step sizes do not depend on the outputs; a root returns early
-    # (status 2)
-    t_now = float(t_out[0])
-    j = 1
-    while j < t_out.size:
-        res = solver.step(t_end, method="onestep", tstop=t_end)
-        if not res.success:  # res.t is not set on every failure: report the last time reached
-            raise SolverError(f"CVODE: {res.message}", time_s=max(float(res.t), t_now),
+    t_now, y_now = float(t_out[0]), np.array(state0, dtype=float)
+    out_t, out_y = [t_now], [y_now]
+    _track_peak(system, traj, t_now, y_now)
+    # CVODE's one-step loop towards t_end (never past it; scikit-sundae's solve over two
+    # times, one compiled call), so that the face's peak is seen at CVODE's own steps (not
+    # only at the outputs) and the step sizes do not depend on the outputs, which are read off
+    # the steps (pbxmat.step_interpolation).  A solve stops at the first root of an event; the
+    # next starts afresh from the root (a new solver, whose events count anew): an action may
+    # have changed the right-hand side, and a root that is a tangency (the face enthalpy
+    # touching a melt level and turning back) would otherwise stop CVODE on its next step with
+    # "root found at and very near t" (CV_ILL_INPUT); a fresh start deactivates a root
+    # function that stays zero at its initial time
+    while True:
+        res = sun.cvode.CVODE(rhs, **options).solve(np.array([t_now, t_end]), y_now)
+        if not res.success:  # the failed call's own time is not set on every failure
+            raise SolverError(f"CVODE: {res.message}", time_s=max(float(res.t[-2]), t_now),
                               point=point, variable="T")
-        t_now = float(res.t)
-        traj.steps += 1
-        _track_peak(system, traj, t_now, res.y)
-        while j < t_out.size and t_out[j] <= t_now:
-            if t_out[j] == t_now:
-                out_y.append(np.array(res.y, dtype=float))
-            else:
-                inner = solver.step(float(t_out[j]))
-                if not inner.success:
-                    raise SolverError(f"CVODE output interpolation: {inner.message}",
-                                      time_s=float(t_out[j]), point=point)
-                out_y.append(np.array(inner.y, dtype=float))
-                _track_peak(system, traj, float(t_out[j]), out_y[-1])
-            out_t.append(float(t_out[j]))
-            j += 1
-        if res.status != 2:
-            continue
+        traj.steps += res.t.size - 1
+        traj.nfev += int(res.nfev)
+        traj.njev += int(res.njev)
+        t_now, y_now = float(res.t[-1]), np.array(res.y[-1], dtype=float)
+        inside = t_out[(t_out > res.t[0]) & (t_out <= t_now)]
+        y_inside = between_steps(res.t, res.y, inside)
+        out_t.extend(float(t) for t in inside)
+        out_y.extend(y_inside)
+        _track_peak(system, traj, np.concatenate([res.t[1:], inside]),
+                    np.concatenate([res.y[1:], y_inside]))
+        if res.status != 2:  # t_end reached
+            break
         fired = [ev for ev, flag in zip(events, res.i_events[-1], strict=True)
                  if flag != 0 and ev.name not in traj.event_times]
         for ev in fired:
@@ -560,30 +558,25 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
         if traj.stopped_by is not None:
             if out_t[-1] < t_now:
                 out_t.append(t_now)
-                out_y.append(np.array(res.y, dtype=float))
+                out_y.append(y_now)
             break
-        # restart from the root after every root return: an action may have changed the
-        # right-hand side, and a root that is a tangency (the face enthalpy touching a melt
-        # level and turning back) would otherwise stop CVODE on its next step with "root found
-        # at and very near t" (CV_ILL_INPUT); a restart deactivates a root function that stays
-        # zero at its initial time
-        nfev_done += res.nfev
-        njev_done += res.njev
-        res = solver.init_step(t_now, np.array(res.y, dtype=float))
     traj.t = np.array(out_t)
     traj.states = np.array(out_y)
-    traj.nfev = nfev_done + int(res.nfev)
-    traj.njev = njev_done + int(res.njev)
     traj.rhs_calls = system.calls - calls0
     return traj
 
 
-def _track_peak(system: HeatSystem, traj: Trajectory, t: float, state: np.ndarray) -> None:
-    """Keep the hottest face-node temperature [K] seen so far, and its time [s]."""
+def _track_peak(system: HeatSystem, traj: Trajectory, t: np.ndarray | float,
+                states: np.ndarray) -> None:
+    """Keep the hottest face-node temperature [K] seen so far, and its time [s], over the states
+    (n, size) at the times t (n,) [s], or one state at one time (the earliest of equal peaks)."""
+    t, states = np.atleast_1d(t), np.atleast_2d(states)
+    order = np.argsort(t, kind="stable")
     hk = system.kernel
-    T = temperature_of(float(state[0]), hk.T_m, hk.latent_K, hk.melt_width)
-    if T > traj.peak_face_T:
-        traj.peak_face_T, traj.peak_face_t = T, t
+    T = temperature_of(states[order, 0], hk.T_m, hk.latent_K, hk.melt_width)
+    i = int(np.argmax(T))
+    if T[i] > traj.peak_face_T:
+        traj.peak_face_T, traj.peak_face_t = float(T[i]), float(t[order[i]])
 
 
 def integrate_explicit(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *,

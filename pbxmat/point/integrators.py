@@ -12,7 +12,9 @@ the drop-weight model uses for its seven monitored points.
 - ``method="cvode"``: scikit-sundae CVODE, BDF, relative tolerance ``rtol`` (default 1e-6) and
   the per-variable absolute tolerances of ``MaterialModel.absolute_tolerance`` scaled by
   rtol / 1e-6 (the lagged rate's on the path's strain-rate scale); the integrator stops at
-  every node of a linear path (where the imposed rate jumps) and starts afresh there.  The
+  every node of a linear path (where the imposed rate jumps) and starts afresh there.  Each
+  span between stops is one compiled call of CVODE's one-step loop (scikit-sundae's ``solve``
+  over two times), the outputs read off its internal steps (``pbxmat.step_interpolation``).  The
   Jacobian is a forward difference quotient taken in one vectorised evaluation: every point's
   state is perturbed in each slot at once and the control is solved for all the perturbed
   states together (``_BatchRHS.jacobian``), so a Jacobian costs about as much as two
@@ -39,6 +41,7 @@ from pbxmat.material.model import Info, MaterialConstants, MaterialModel
 from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
+from pbxmat.step_interpolation import between_steps
 from pbxmat.sundials_output import counted
 
 DEFAULT_RTOL = 1e-6
@@ -63,8 +66,8 @@ class MechanicsSolution:
     stats : nfev (right-hand-side calls), njev (Jacobian evaluations, CVODE only), steps
     (explicit only), wall_time_s, method, rtol / dt
     t_steps, y_steps : with ``integrate(record_steps=True)`` and CVODE, the times (n_steps,)
-    [s] and states (n_points, n_steps, size) at the end of every internal step, and at every
-    stop and output; else None
+    [s] and states (n_points, n_steps, size) at the start and at the end of every internal
+    step (a stop ends one); else None
     """
 
     t: np.ndarray
@@ -307,14 +310,17 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
                           variable="strain")
 
 
-def _cvode_step(solver: sun.cvode.CVODE, t: float, tstop: float, model: MaterialModel,
-                names: list[str], onestep: bool = False) -> sun.cvode.CVODEResult:
-    """One CVODE call to t (not past tstop), or one internal step towards t (``onestep``); a
-    failure raises SolverError with where and why."""
-    res = solver.step(t, method="onestep" if onestep else "normal", tstop=tstop)
+def _cvode_span(solver: sun.cvode.CVODE, t0: float, y0: np.ndarray, stop: float,
+               model: MaterialModel, names: list[str]) -> sun.cvode.CVODEResult:
+    """CVODE from a fresh start at (t0, y0) to ``stop``, the states at every internal step
+    (scikit-sundae's compiled one-step loop, ``solve`` over two times); a failure raises
+    SolverError with where and why."""
+    res = solver.solve(np.array([t0, stop]), y0)
     if not res.success:
-        _check_finite(np.asarray(res.y), float(res.t), model, names)
-        raise SolverError(f"CVODE: {res.message}", time_s=float(res.t), point=", ".join(names))
+        reached = res.t[:-1]  # the failed call's own time is not set on every failure
+        _check_finite(np.asarray(res.y[-1]), float(reached[-1]), model, names)
+        raise SolverError(f"CVODE: {res.message}", time_s=float(reached[-1]),
+                          point=", ".join(names))
     return res
 
 
@@ -373,43 +379,33 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
                        max_step=(t_out[-1] - t_out[0]) / 100.0, jacfn=rhs.jacobian)
         if n > 1:
             options.update(linsolver="band", lband=size - 1, uband=size - 1)
-        solver = sun.cvode.CVODE(rhs, **options)
-        solver.init_step(t_out[0], y_start.ravel())
-        # CVODE steps on its own towards the next stop and the outputs are interpolated (no
-        # forced stop); it stops only where a linear path's rate jumps and at the end of the
-        # paths.  Each span between such stops is integrated from a fresh start (no multistep
-        # history across the jump), its last step with the rate of the span (``rhs.stop``); an
-        # output within 1e-15 of a stop is the stop's state
+        # CVODE steps on its own towards the next stop; it stops only where a linear path's
+        # rate jumps and at the end of the paths.  Each span between such stops is integrated
+        # from a fresh start (no multistep history across the jump), its last step with the
+        # rate of the span (``rhs.stop``), in one compiled call; the outputs inside a span
+        # (t_start, stop] are read off its steps (pbxmat.step_interpolation), so the outputs do
+        # not shape the steps
         stops = np.append(breaks[(breaks > t_out[0]) & (breaks < t_out[-1])], t_out[-1])
-        span = 0
-        rhs.stop = float(stops[0])
-        t_now, k = float(t_out[0]), 1
-        steps_t, steps_y = [t_now], [y_start.ravel().copy()]
-        while k < t_out.size:
-            t = float(t_out[k])
-            if t - 1e-15 * abs(t) <= t_now:  # reached: CVODE's interpolation in the last step
-                res = _cvode_step(solver, min(t, t_now), rhs.stop, model, names)
-                Y = np.asarray(res.y).reshape(n, size)
-                _check_finite(Y, t, model, names)
-                _check_admissible(Y, t, model, names, f_c_slack)
-                out[:, k] = Y
-                k += 1
-                continue
-            if t_now >= rhs.stop:  # a stop: the next span starts afresh
-                span += 1
-                solver.init_step(t_now, np.array(steps_y[-1]))
-                rhs.stop = float(stops[span])
-                continue
-            res = _cvode_step(solver, rhs.stop, rhs.stop, model, names, onestep=True)
-            t_now = float(res.t)
-            if record_steps:
-                steps_t.append(t_now)
-                steps_y.append(np.array(res.y, dtype=float))
-            else:
-                steps_y[-1] = np.array(res.y, dtype=float)
+        span_of = np.searchsorted(stops, t_out, side="left")
+        solver = sun.cvode.CVODE(rhs, **options)
+        t_now, y_now = float(t_out[0]), y_start.ravel().copy()
+        steps_t, steps_y = [np.array([t_now])], [y_now[None, :]]
+        for span, stop in enumerate(stops):
+            rhs.stop = float(stop)
+            res = _cvode_span(solver, t_now, y_now, rhs.stop, model, names)
+            inside = np.nonzero(span_of[1:] == span)[0] + 1
+            Y = between_steps(res.t, res.y, t_out[inside]).reshape(inside.size, n, size)
+            for k, Yk in zip(inside, Y, strict=True):
+                _check_finite(Yk, t_out[k], model, names)
+                _check_admissible(Yk, t_out[k], model, names, f_c_slack)
+                out[:, k] = Yk
+            if record_steps:  # the span's start is the last span's end
+                steps_t.append(res.t[1:])
+                steps_y.append(res.y[1:])
+            t_now, y_now = float(res.t[-1]), np.array(res.y[-1], dtype=float)
         if record_steps:
-            t_steps = np.array(steps_t)
-            y_steps = np.stack(steps_y).reshape(t_steps.size, n, size).transpose(1, 0, 2)
+            t_steps = np.concatenate(steps_t)
+            y_steps = np.concatenate(steps_y).reshape(t_steps.size, n, size).transpose(1, 0, 2)
         stats.update(nfev=rhs.nfev, njev=rhs.njev, rtol=rtol)
     else:
         y = y_start.ravel().copy()
