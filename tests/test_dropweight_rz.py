@@ -30,11 +30,6 @@ def params():
     return load_parameters()
 
 
-@pytest.fixture(scope="module")
-def frictionless(params):
-    return params.with_values({"friction.mu_wall": 0.0, "friction.mu_face": 0.0})
-
-
 def _lame(E, nu):
     return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
 

@@ -164,7 +164,7 @@ def test_the_crushed_tablet_at_50_m_s_runs_with_its_ledger_closed(params_shipped
 def test_the_shipped_set_runs_the_column_past_its_first_plastic_collapse(params_shipped,
                                                                           velocity, cells):
     """The shipped (v4) matrix at 11 m/s (40 cells) and 9.25 m/s (8 cells), 15 us: the top cell
-    yields under the first wave with its porosity at the floor (before: at 10.8 us the
+    yields under the first wave with its porosity at the floor (before: at 10.7 us the
     backward-Euler step stopped at the floor and left a flow rate of 2.8e8 1/s, the next step's
     control took it explicitly, eps_rr jumped to 0.37 and the control matrix went singular; at
     9.25 m/s the stress turned non-finite at 11.1 us).  The ledger closes, the radial strain
