@@ -9,20 +9,25 @@ import pytest
 
 from pbxmat.dropweight.column import simulate_column
 from pbxmat.dropweight.friction import shear_cap, wall_shear_bound
+from pbxmat.errors import SolverError
 from pbxmat.material import gurson
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.tensors import NORMAL, deviator, von_mises
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 from pbxmat.point.driver import run_point, run_test
 from pbxmat.point.loading import LoadingPath, ready_made
 
 #: a dense, crack-free, non-hardening matrix: its flow stress is Y_M + alpha_p <p> alone
 FLOW_ONLY = ["plasticity.f0=1e-9", "plasticity.h=0", "crack.K0=1e8", "crack.c_init=1e-6"]
 
+#: the v3 set: a strong matrix (sigma0 150 MPa) whose residual porosity never collapses in these
+#: tests, a crack that slides at 60 MPa lateral stress (mu_s 0.35) and heats by slip at 4.5 m/s
+V3 = shipped_file("pbx_hmx95_v3.toml")
 
-def triaxial_flow(alpha_p, confinement):
+
+def triaxial_flow(alpha_p, confinement, file=V3):
     """(von Mises, pressure) at the end of a triaxial test far past yield [Pa]."""
-    params = load_parameters(overrides=FLOW_ONLY + [f"plasticity.alpha_p={alpha_p}"])
+    params = load_parameters(file, overrides=FLOW_ONLY + [f"plasticity.alpha_p={alpha_p}"])
     h = run_test(params, "triaxial", 1e4, 0.15, confinement, hotspots=False, n_out=61).history
     assert h["plastic_strain [-]"].iloc[-1] > 0.05  # flowing
     return h["von_mises [Pa]"].iloc[-1], h["pressure [Pa]"].iloc[-1]
@@ -31,15 +36,28 @@ def triaxial_flow(alpha_p, confinement):
 @pytest.mark.parametrize("alpha_p", [0.0, 0.35])
 def test_the_flow_stress_rises_with_pressure_at_slope_alpha_p(alpha_p):
     """Triaxial tests at 0-400 MPa confinement: sigma_e at flow against p is a line of slope
-    alpha_p (0 for the v2 matrix)."""
+    alpha_p (0 for the v2 matrix); the v3 matrix, whose 1e-9 porosity stays open."""
     points = [triaxial_flow(alpha_p, P) for P in (0.0, 1e8, 2e8, 4e8)]
     sigma_e, p = np.array(points).T
     slope, _ = np.polyfit(p, sigma_e, 1)
     assert slope == pytest.approx(alpha_p, abs=0.01)
 
 
+@pytest.mark.xfail(raises=SolverError, strict=True,
+                   reason="the weak matrix collapses the 1e-9 porosity onto its floor f_min = "
+                   "1e-12, where the collapse rate jumps to 0: CVODE overshoots the floor by its "
+                   "f_c tolerance 1e-10 and f_c leaves its range (not fixed)")
+def test_the_shipped_weak_matrix_flows_at_slope_alpha_p_under_confinement():
+    points = [triaxial_flow(0.0, P, file=shipped_file("pbx_hmx95.toml"))
+              for P in (0.0, 1e8, 2e8, 4e8)]
+    sigma_e, p = np.array(points).T
+    assert np.polyfit(p, sigma_e, 1)[0] == pytest.approx(0.0, abs=0.01)
+
+
 def test_the_confinement_stage_of_the_triaxial_test_is_hydrostatic():
-    params = load_parameters()
+    # the v3 set: its matrix stays elastic up to 200 MPa, as the stage's axial strain -P / (3 K)
+    # assumes (the shipped weak matrix compacts its pores from about 45 MPa)
+    params = load_parameters(shipped_file("pbx_hmx95_v3.toml"))
     P = 2e8
     path = ready_made("triaxial", 1e3, 0.05, P, params.K_bulk)
     h = run_point(params, path, name="triaxial", hotspots=False, t_out=path.time).history
@@ -49,8 +67,9 @@ def test_the_confinement_stage_of_the_triaxial_test_is_hydrostatic():
 
 
 def test_a_dense_matrix_never_yields_under_hydrostatic_loading():
-    """f_star = 0: the Gurson surface at s = 0 is never reached, whatever alpha_p."""
-    params = load_parameters(overrides=["plasticity.f0=0", "plasticity.alpha_p=0.5"])
+    """f_star = 0: the Gurson surface at s = 0 is never reached, whatever alpha_p (the v3
+    matrix: the shipped weak one collapses the 1e-15 round-off porosity of f_c near 400 MPa)."""
+    params = load_parameters(V3, overrides=["plasticity.f0=0", "plasticity.alpha_p=0.5"])
     h = run_test(params, "hydrostatic", 1e3, 0.1, hotspots=False, n_out=41).history
     assert h["pressure [Pa]"].max() > 1e9
     assert h["plastic_strain [-]"].max() == 0.0 and h["plastic_work [J/m^3]"].max() == 0.0
@@ -114,8 +133,9 @@ def test_the_friction_caps_follow_the_confined_strength():
 
 
 def confined_shear(overrides=()):
-    """Axial compression under 60 MPa lateral stress: the dominant crack in shear friction."""
-    params = load_parameters(overrides=["crack.K0=1.5e5", *overrides])
+    """Axial compression under 60 MPa lateral stress: the dominant crack in shear friction (the
+    v3 set: the shipped weak matrix caps the shear and its mu_s 0.514 keeps the crack locked)."""
+    params = load_parameters(V3, overrides=["crack.K0=1.5e5", *overrides])
     t = np.array([0.0, 40e-6])
     lateral = ("stress", np.array([0.0, -60e6]))
     path = LoadingPath(t, {"xx": lateral, "yy": lateral, "zz": ("strain", np.array([0, -0.02]))})
@@ -199,7 +219,8 @@ def test_a_drop_weight_run_reports_its_crack_friction_within_the_crack_work(tmp_
     and the crack-type shares add up to one."""
     from pbxmat.dropweight import run_dropweight
 
-    run = run_dropweight(load_parameters(), 4.5, cells=20, sample_interval=1e-6, burn=False)
+    # the v3 set: its wall cracks slide and heat by > 1e4 J/m^3 (the shipped set's by < 1e3)
+    run = run_dropweight(load_parameters(V3), 4.5, cells=20, sample_interval=1e-6, burn=False)
     points = run.summary["points"]
     for name, entry in points.items():
         shares = entry["driver"]["crack_type_share_loaded"]

@@ -11,13 +11,17 @@ import pytest
 from pbxmat.dropweight import run_dropweight
 from pbxmat.dropweight.points import extract_point_histories, loading_path
 from pbxmat.material.model import MaterialModel
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 from pbxmat.point.driver import run_points, run_test
 from pbxmat.point.integrators import integrate
 from pbxmat.point.loading import LoadingPath
 
 #: a matrix that flows under the drop-weight load, cracks that slide with it
 PLASTIC_SLIDING = {"hotspot.beta_p": 2.0, "hotspot.kappa_v": 1.0, "hotspot.a_p": 0.2}
+
+#: the v3 set, whose wall cracks slide, heat and ignite at 4.5-6 m/s with PLASTIC_SLIDING (the
+#: shipped v4 set does not ignite there)
+V3 = shipped_file("pbx_hmx95_v3.toml")
 
 
 def energy_margin(history):
@@ -39,7 +43,7 @@ def assert_within_bound(history, label):
 @pytest.fixture(scope="module")
 def dropweight_6():
     """6 m/s, 20 cells, plastic sliding on, the burn tail integrated after each ignition."""
-    params = load_parameters().with_values(PLASTIC_SLIDING)
+    params = load_parameters(V3).with_values(PLASTIC_SLIDING)
     return params, run_dropweight(params, 6.0, cells=20, sample_interval=1e-6, burn=True)
 
 
@@ -58,6 +62,14 @@ def test_the_face_heat_stays_within_crack_work_plus_plastic_work_at_every_drop_w
         h = run.points[name].history
         assert h["face_flux_p [W/m^2]"].max() > 1e7
         assert h["friction_heat [J/m^3]"].iloc[-1] > 1e4
+
+
+def test_the_face_heat_stays_within_the_bound_at_every_point_of_the_shipped_set():
+    """The bound of the test above on the shipped set at 6 m/s (no point ignites there)."""
+    run = run_dropweight(load_parameters(), 6.0, cells=20, sample_interval=1e-6, burn=True)
+    for name, result in run.points.items():
+        assert_within_bound(result.history, name)
+    assert max(r.history["friction_heat [J/m^3]"].iloc[-1] for r in run.points.values()) > 0.0
 
 
 def test_the_bulk_temperature_never_falls_below_T0_in_a_burning_drop_weight_run(dropweight_6):
@@ -89,7 +101,7 @@ def test_the_face_heat_stays_within_the_bound_in_the_ready_made_tests(test, rate
 def wall_point_E():
     """Point E of a 4.5 m/s run (20 cells, kappa_v 3, plastic sliding on): its crack slides in
     shear friction while the matrix flows; the history of the mechanics alone."""
-    params = load_parameters().with_values({**PLASTIC_SLIDING, "hotspot.kappa_v": 3.0})
+    params = load_parameters(V3).with_values({**PLASTIC_SLIDING, "hotspot.kappa_v": 3.0})
     run = run_dropweight(params, 4.5, cells=20, sample_interval=1e-6, with_points=False)
     path = loading_path(extract_point_histories(run.result, params)["E"])
     result = run_points(params, {"E": path}, t_out=path.time, rtol=1e-4, hotspots=False)["E"]
@@ -190,7 +202,7 @@ def test_the_output_interval_changes_no_verdict_and_the_crack_peak_below_one_per
     or doubling the output interval of a drop-weight point changes neither its verdict nor its
     peak crack temperature by 1 % (the v3 difference quotient of the slip did: single-interval
     spikes ignited F at 2.82 m/s, 20 cells)."""
-    params = load_parameters().with_values(PLASTIC_SLIDING)
+    params = load_parameters(V3).with_values(PLASTIC_SLIDING)
     run = run_dropweight(params, 4.5, cells=20, sample_interval=1e-6, with_points=False)
     histories = extract_point_histories(run.result, params)
     paths = {n: loading_path(histories[n]) for n in "EFG"}

@@ -14,7 +14,7 @@ from pbxmat.dropweight.points import (
 )
 from pbxmat.dropweight.run import run_dropweight
 from pbxmat.material.elastic import ElasticTablet
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +125,7 @@ def test_search_samples_the_column_at_the_point_interval_with_the_same_results(p
     assert ev_coarse == ev_fine and ev_coarse.payload == ev_fine.payload
 
 
-def test_the_batched_points_give_the_results_of_separate_runs(params):
+def test_the_batched_points_give_the_results_of_separate_runs():
     """The seven points share one block-diagonal CVODE integration (issue 14 item 2; about 0.9 of
     the cost of seven separate ones).  Its error control sees all of them, so each point's
     history equals its own run within the integration tolerance of POINT_RTOL (the size of the
@@ -133,6 +133,8 @@ def test_the_batched_points_give_the_results_of_separate_runs(params):
     column's lag fix): peak pressure 1.8e-5, von Mises 3.1e-4, hot spots 3.8e-4 (the void at G),
     final damage 9.6e-5 absolute, the crack ignition times of E and G 4e-5 and 3.3e-4 relative
     (the CVODE tolerance rtol = 1e-4 of each integration, amplified by the runaway)."""
+    # the v3 set: points of it ignite at 4.5 m/s (the shipped v4 set's do not)
+    params = load_parameters(shipped_file("pbx_hmx95_v3.toml"))
     column = simulate_column(params, 4.5, cells=20, duration=300e-6)
     hist = extract_point_histories(column, params)
     batched = integrate_points(params, hist, burn=False)

@@ -55,10 +55,13 @@ def test_peak_tension_is_three_spall_pressures_when_the_cracks_cannot_grow(p_spa
 
 
 def test_point_command_runs_the_tension_test(tmp_path):
+    # cracks that cannot grow and a matrix that cannot yield (the schema maxima): the peak is
+    # the spall cap (the shipped weak matrix flows at 20.5 MPa, below it)
     out = tmp_path / "run"
     result = CliRunner().invoke(main, ["point", "--test", "uniaxial-tension", "--rate", "1e4",
                                        "--strain", "0.01", "--n-out", "21", "--no-hotspots",
-                                       "-p", "crack.K0=1e8", "--out", str(out), "--json"])
+                                       "-p", "crack.K0=1e8", "-p", "plasticity.sigma0=1e10",
+                                       "--out", str(out), "--json"])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
     assert summary["loading_component"] == "zz"

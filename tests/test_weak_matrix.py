@@ -13,7 +13,7 @@ from pbxmat.dropweight.tablet import TabletSetup, new_tablet, tablet_start, tabl
 from pbxmat.errors import SolverError
 from pbxmat.material.model import MaterialModel
 from pbxmat.material.update import IMPLICIT, MAX_SUBSTEPS, make_material
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 from pbxmat.point.driver import run_test
 
 #: the v4 cube of weak matrices (docs/model.md section 12.2.1) at the shipped K0 and c_init
@@ -125,11 +125,15 @@ def test_the_column_runs_the_ends_of_the_weak_range_at_160_cells(sigma0, h):
     assert run.substeps == 0 and run.implicit_steps > 0
 
 
-def test_the_shipped_set_takes_no_implicit_plastic_step(params_shipped):
-    """The shipped matrix (sigma0 150 MPa) never needs the backward-Euler plastic step at
-    4.5 m/s: its column is the forward-Euler update of before, bit for bit."""
-    run = simulate_column(params_shipped, 4.5, cells=40)
+def test_a_strong_matrix_takes_no_implicit_plastic_step_and_the_shipped_weak_one_does(
+        params_shipped):
+    """The v3 matrix (sigma0 150 MPa) never needs the backward-Euler plastic step at 4.5 m/s:
+    its column is the forward-Euler update of before, bit for bit; the shipped weak matrix
+    (sigma0 12.7 MPa) does need it there."""
+    strong = load_parameters(shipped_file("pbx_hmx95_v3.toml"))
+    run = simulate_column(strong, 4.5, cells=40)
     assert run.implicit_steps == 0 and run.substeps == 0
+    assert simulate_column(params_shipped, 4.5, cells=40).implicit_steps > 0
 
 
 def test_the_subcycle_limit_stays_a_guard(params_shipped):
