@@ -131,12 +131,14 @@ def test_the_column_runs_the_ends_of_the_weak_range_at_160_cells(sigma0, h):
     assert run.substeps == 0 and run.implicit_steps > 0
 
 
-def test_the_v3_set_takes_no_implicit_plastic_step(params_v3):
-    """The v3 matrix (sigma0 150 MPa; the shipped v4 matrix flows and takes it) never needs the
-    backward-Euler plastic step at 4.5 m/s: its column is the forward-Euler update of before,
-    bit for bit."""
+def test_a_strong_matrix_takes_no_implicit_plastic_step_and_the_shipped_weak_one_does(
+        params_v3, params_shipped):
+    """The v3 matrix (sigma0 150 MPa) never needs the backward-Euler plastic step at 4.5 m/s:
+    its column is the forward-Euler update of before, bit for bit; the shipped weak matrix
+    (sigma0 12.7 MPa) does need it there."""
     run = simulate_column(params_v3, 4.5, cells=40)
     assert run.implicit_steps == 0 and run.substeps == 0
+    assert simulate_column(params_shipped, 4.5, cells=40).implicit_steps > 0
 
 
 def test_the_subcycle_limit_stays_a_guard(params_shipped):
