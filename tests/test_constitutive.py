@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pbxmat.material import crack_growth, dominant_crack, eos, gurson, porosity, viscoelastic
+from pbxmat.material import crack_growth, dominant_crack, eos, gurson, viscoelastic
 from pbxmat.material.tensors import (
     deviator,
     principal_values,
@@ -291,25 +291,3 @@ def test_invariants():
     m = to_matrix(s)
     assert third_invariant(s) == pytest.approx(np.linalg.det(m))
     assert von_mises(s) == pytest.approx(np.sqrt(1.5 * np.sum(m * m)))
-
-
-def test_the_lode_factor_is_that_of_the_deviator_and_smooth_at_axisymmetric_states():
-    """omega depends on dev(s) only, so an increment of one normal component of an axisymmetric
-    deviator (the difference quotients of the point Jacobian) leaves omega at its minimum 0 on
-    both sides instead of a one-sided kink; pure shear gives 1."""
-    axi = np.array([-1.0, -1.0, 2.0, 0.0, 0.0, 0.0]) * 1e7
-    sigma_e = von_mises(axi)
-    for h in (1e3, -1e3, 1e5, -1e5):
-        bumped = axi.copy()
-        bumped[2] += h
-        assert porosity.lode_factor(bumped, von_mises(bumped)) == pytest.approx(0.0, abs=1e-12)
-    shifted = axi + np.array([5e6, 5e6, 5e6, 0.0, 0.0, 0.0])
-    assert porosity.lode_factor(shifted, sigma_e) == pytest.approx(
-        porosity.lode_factor(axi, sigma_e), abs=1e-12)
-    shear = np.array([0.0, 0.0, 0.0, 0.0, 1e7, 0.0])
-    assert porosity.lode_factor(shear, von_mises(shear)) == pytest.approx(1.0, rel=1e-12)
-    # turning the Lode angle (s_xx - s_yy = 2 e) raises omega quadratically on both sides (a
-    # smooth minimum, not a kink)
-    w = [porosity.lode_factor(axi + np.array([e, -e, 0, 0, 0, 0]), sigma_e)
-         for e in (1e4, 2e4, -2e4)]
-    assert w[1] / w[0] == pytest.approx(4.0, rel=1e-3) and w[2] == pytest.approx(w[1], rel=1e-6)

@@ -131,11 +131,8 @@ def test_the_batched_points_give_the_results_of_separate_runs():
     history equals its own run within the integration tolerance of POINT_RTOL (the size of the
     tolerance study above), not bit for bit.  Measured at 4.5 m/s (20 cells, 300 us, after the
     column's lag fix): peak pressure 1.8e-5, von Mises 3.1e-4, hot spots 3.8e-4 (the void at G),
-    the crack ignition times of E and G 4e-5 and 3.3e-4 relative (the CVODE tolerance rtol = 1e-4
-    of each integration, amplified by the runaway).  The final damage at F (0.496) differs by
-    2.6e-4 absolute since the Lode factor is that of the deviator (docs/model.md section 6): a
-    relative change of 1e-15 in that point's state alone moves it by 1.1e-4 (measured), so the
-    bound is 5e-4, the run's amplification of round-off, not a looser integration."""
+    final damage 9.6e-5 absolute, the crack ignition times of E and G 4e-5 and 3.3e-4 relative
+    (the CVODE tolerance rtol = 1e-4 of each integration, amplified by the runaway)."""
     # the v3 set: points of it ignite at 4.5 m/s (the shipped v4 set's do not)
     params = load_parameters(shipped_file("pbx_hmx95_v3.toml"))
     column = simulate_column(params, 4.5, cells=20, duration=300e-6)
@@ -149,7 +146,7 @@ def test_the_batched_points_give_the_results_of_separate_runs():
                          ("T_crack [K]", 2e-3), ("T_void [K]", 2e-3), ("T_wall [K]", 2e-3)):
             if key in a:
                 assert a[key].max() == pytest.approx(b[key].max(), rel=rel), (name, key)
-        assert a["damage [-]"].iloc[-1] == pytest.approx(b["damage [-]"].iloc[-1], abs=5e-4)
+        assert a["damage [-]"].iloc[-1] == pytest.approx(b["damage [-]"].iloc[-1], abs=2e-4)
         ev_a = batched[name].summary["hotspot_ignition"]
         ev_b = alone.summary["hotspot_ignition"]
         assert (ev_a is None) == (ev_b is None), name

@@ -269,11 +269,10 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
         sigma[j] -= pres
     sigma_e = math.sqrt(1.5 * max(double_dot(s, s), 0.0))
     # the porosity that can collapse, f_c above its floor, carries the Gurson surface's pressure
-    # term; the shear damage f_sh softens it at its p = 0 value (docs/model.md section 4).
-    # f_sh >= 0 by its law but for round-off: it enters unclipped, so that an axisymmetric
-    # state (f_sh = 0, omega = 0) is no kink of the rates
-    f_void = min(max(y[S_FC] - K.f_min, 0.0), K.f_star_max)
-    f_star = min(f_void + y[S_FSH], K.f_star_max)
+    # term; the shear damage f_sh softens it at its p = 0 value (docs/model.md section 4)
+    f_void = max(y[S_FC] - K.f_min, 0.0)
+    f_star = min(f_void + max(y[S_FSH], 0.0), K.f_star_max)
+    f_void = min(f_void, f_star)
 
     # plasticity (docs/model.md section 4)
     D_p = info[I_DP:I_DP + 6]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pbxmat.material.tensors import deviator, double_dot, third_invariant, trace, von_mises
+from pbxmat.material.tensors import double_dot, third_invariant, trace
 
 #: f_min / f0 (docs/model.md section 6)
 F_MIN_RATIO = 1.0e-3
@@ -21,20 +21,9 @@ F_MIN_RATIO = 1.0e-3
 
 @njit(cache=True)
 def lode_factor(s: np.ndarray, sigma_e: float) -> float:
-    """omega = 1 - (27 J3 / (2 sigma_e^3))^2 in [0, 1] (1 in pure shear, 0 in axisymmetric) of
-    the deviatoric part of s (``sigma_e`` > 0 [Pa] if the point flows, else omega = 0).
-
-    The invariants are those of dev(s): a stress s off the deviatoric plane (its trace of
-    round-off, or a difference quotient's increment of one component) would give |xi| > 1 on one
-    side of an axisymmetric state and so a kink in omega there, where omega of a deviator has
-    its smooth minimum 0."""
-    if not sigma_e > 0.0:
-        return 0.0
-    d = deviator(s)
-    s_e = von_mises(d)
-    if not s_e > 0.0:
-        return 0.0
-    return min(max(1.0 - (13.5 * third_invariant(d) / s_e**3) ** 2, 0.0), 1.0)
+    """omega = 1 - (27 J3 / (2 sigma_e^3))^2 in [0, 1] (1 in pure shear, 0 in axisymmetric)."""
+    xi = 13.5 * third_invariant(s) / sigma_e**3 if sigma_e > 0.0 else 1.0
+    return min(max(1.0 - xi**2, 0.0), 1.0)
 
 
 @njit(cache=True)
