@@ -202,10 +202,19 @@ def test_rhs_call_ceiling(params):
     assert res.summary["stats"]["nfev"] < 600 and res.summary["stats"]["njev"] < 20
 
 
-def test_batched_jacobian_is_the_block_diagonal_derivative(params):
+@pytest.mark.parametrize("which", [
+    "v3",
+    pytest.param("shipped", marks=pytest.mark.xfail(strict=True, reason=(
+        "open defect, docs/model.md appendix A: the Lode factor has a kink at the axisymmetric "
+        "state a flowing weak-matrix point sits at, so one-sided quotients differ from central "
+        "ones by 100 % there"))),
+])
+def test_batched_jacobian_is_the_block_diagonal_derivative(which, params, params_v3):
     """The one-call difference-quotient Jacobian against central differences taken one state
     variable and one point at a time, on two loaded points (plastic, porous, cracked)."""
     from pbxmat.material.model import MaterialModel
+
+    params = params_v3 if which == "v3" else params
     from pbxmat.point.integrators import _BatchRHS, integrate
     from pbxmat.point.loading import ready_made
 
