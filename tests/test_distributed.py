@@ -23,9 +23,12 @@ from criteria.executor import open_executor
 from pbxmat.errors import RunInterrupted
 from pbxmat.journal import JOURNAL_FILE, count_records
 from pbxmat.output import PARTIAL_SUFFIX, sibling
+from pbxmat.parameters import shipped_file
 
 ROOT = Path(__file__).resolve().parents[1]
-SEARCH = ["critical-velocity", "--cells", "4", "--duration", "20e-6", "--tol", "1"]
+# the v3 set: its crack ignites below 12 m/s within these 20 us (the v4 default's wall, after 40 us)
+SEARCH = ["critical-velocity", "--cells", "4", "--duration", "20e-6", "--tol", "1",
+          "--params", str(shipped_file("pbx_hmx95_v3.toml"))]
 
 
 def free_port() -> int:

@@ -23,10 +23,14 @@ import cli
 from criteria.sweep import SweepPoint
 from pbxmat.journal import JOURNAL_FILE, count_records
 from pbxmat.output import LOCK_SUFFIX, MARKER, PARTIAL_SUFFIX, sibling
+from pbxmat.parameters import shipped_file
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = str(ROOT / "data" / "calibration" / "synthetic_pbx_hmx95.csv")
 TINY = ["--cells", "4", "--duration", "20e-6"]
+#: a search needs an ignition below 12 m/s within those 20 us: the v3 set's crack has one (the
+#: v4 default first ignites by the wall, after 40 us even at 11 m/s)
+IGNITING = ["--params", str(shipped_file("pbx_hmx95_v3.toml"))]
 #: JSON fields that hold a wall-clock time (the one thing two identical runs differ in)
 TIMED = re.compile(rb'^\s*"(wall_time_s|elapsed_s)": .*$\n?', re.MULTILINE)
 #: the same in a printed table ("; 41 evaluations, 132 model runs, 1.3 s", "... 12.3 s")
@@ -158,12 +162,12 @@ def test_sweep_resumes_after_ctrl_c(tmp_path):
 
 
 def test_critical_velocity_resumes_after_sigterm(tmp_path):
-    argv = ["critical-velocity", *TINY, "--tol", "1", "--workers", "2"]
+    argv = ["critical-velocity", *TINY, *IGNITING, "--tol", "1", "--workers", "2"]
     check_resume(tmp_path, argv, random.Random("critical-velocity").randint(1, 5), "SIGTERM")
 
 
 def test_critical_velocity_resumes_after_a_worker_was_killed(tmp_path):
-    argv = ["critical-velocity", *TINY, "--tol", "1", "--workers", "2"]
+    argv = ["critical-velocity", *TINY, *IGNITING, "--tol", "1", "--workers", "2"]
     check_resume(tmp_path, argv, random.Random("worker").randint(1, 5), "worker")
 
 
