@@ -66,7 +66,11 @@ def main() -> None:
                     help="lateral pressure of the triaxial test [Pa]")
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
-    a.out.mkdir(parents=True, exist_ok=False)
+    try:
+        a.out.mkdir(parents=True)
+    except OSError as exc:  # an existing directory is never written into
+        print(f"error: --out {a.out}: {exc.strerror}; allowed a new directory", file=sys.stderr)
+        sys.exit(2)
     common = ["--params", a.params]
     cells = [int(c) for c in a.cells.split(",")]
     result: dict = {"params": a.params, "searches": {}, "points": []}
