@@ -291,3 +291,25 @@ def test_invariants():
     m = to_matrix(s)
     assert third_invariant(s) == pytest.approx(np.linalg.det(m))
     assert von_mises(s) == pytest.approx(np.sqrt(1.5 * np.sum(m * m)))
+
+
+def test_the_lode_factor_is_that_of_the_deviator_and_smooth_at_axisymmetric_states():
+    """omega = 1 - 27 J3^2 / (4 J2^3) of dev(s): a hydrostatic shift changes nothing, an
+    increment of one normal component of an axisymmetric deviator (a difference quotient of
+    the point Jacobian) leaves omega at its minimum 0 on both sides, pure shear gives 1, and
+    turning the Lode angle raises omega quadratically on both sides (a smooth minimum)."""
+    from pbxmat.material import porosity
+
+    axi = np.array([-1.0, -1.0, 2.0, 0.0, 0.0, 0.0]) * 1e7
+    for h in (1e3, -1e3, 1e5, -1e5):
+        bumped = axi.copy()
+        bumped[2] += h
+        assert porosity.lode_factor(bumped) == pytest.approx(0.0, abs=1e-12)
+    shifted = axi + np.array([5e6, 5e6, 5e6, 0.0, 0.0, 0.0])
+    assert porosity.lode_factor(shifted) == pytest.approx(porosity.lode_factor(axi), abs=1e-12)
+    shear = np.array([0.0, 0.0, 0.0, 0.0, 1e7, 0.0])
+    assert porosity.lode_factor(shear) == pytest.approx(1.0, rel=1e-12)
+    w = [porosity.lode_factor(axi + np.array([e, -e, 0, 0, 0, 0])) for e in (1e4, 2e4, -2e4)]
+    assert w[1] / w[0] == pytest.approx(4.0, rel=1e-3) and w[2] == pytest.approx(w[1], rel=1e-6)
+    rng = np.random.default_rng(5)
+    assert all(0.0 <= porosity.lode_factor(rng.normal(0.0, 1e7, 6)) <= 1.0 for _ in range(200))

@@ -205,9 +205,9 @@ def test_rhs_call_ceiling(params):
 @pytest.mark.parametrize("which", [
     "v3",
     pytest.param("shipped", marks=pytest.mark.xfail(strict=True, reason=(
-        "open defect, docs/model.md appendix A: the Lode factor has a kink at the axisymmetric "
-        "state a flowing weak-matrix point sits at, so one-sided quotients differ from central "
-        "ones by 100 % there"))),
+        "docs/model.md appendix A: the Lode kink is gone (100 % -> 1.5 %); the one-sided "
+        "quotient of the shear-damage row at its smooth minimum (rates ~1e-21 1/s, entries "
+        "~1e-14) still misses the 1 % bound by 1.5e-2 of that row's round-off scale"))),
 ])
 def test_batched_jacobian_is_the_block_diagonal_derivative(which, params, params_v3):
     """The one-call difference-quotient Jacobian against central differences taken one state

@@ -269,10 +269,11 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
         sigma[j] -= pres
     sigma_e = math.sqrt(1.5 * max(double_dot(s, s), 0.0))
     # the porosity that can collapse, f_c above its floor, carries the Gurson surface's pressure
-    # term; the shear damage f_sh softens it at its p = 0 value (docs/model.md section 4)
-    f_void = max(y[S_FC] - K.f_min, 0.0)
-    f_star = min(f_void + max(y[S_FSH], 0.0), K.f_star_max)
-    f_void = min(f_void, f_star)
+    # term; the shear damage f_sh softens it at its p = 0 value (docs/model.md section 4).
+    # f_sh >= 0 by its law but for round-off: it enters unclipped, so that an axisymmetric
+    # state (f_sh = 0, omega = 0) is no kink of the rates
+    f_void = min(max(y[S_FC] - K.f_min, 0.0), K.f_star_max)
+    f_star = min(f_void + y[S_FSH], K.f_star_max)
 
     # plasticity (docs/model.md section 4)
     D_p = info[I_DP:I_DP + 6]
@@ -448,6 +449,40 @@ def rates_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: MaterialConstant
     ydot[S_SLIDE] = _sliding_rate(y[S_SLIDE], info, K)
     ydot[S_WFRIC] = friction_power
     ydot[S_FACEHEAT] = info[I_QEL] + info[I_QP]
+
+
+@njit(cache=True)
+def lagged_rate_jacobian_row(J: np.ndarray, o: int, ydot: np.ndarray,
+                             K: MaterialConstants) -> None:
+    """Set the row of rate_seen in one point's block J[o:o + STATE_SIZE, o:o + STATE_SIZE] of a
+    difference-quotient Jacobian to its chain-rule form from the block's strain rows, at the
+    point's unperturbed rates ``ydot`` (STATE_SIZE,).
+
+    rate_seen_dot = (eps_dot_eff - rate_seen) / tau_rate with eps_dot_eff = sqrt(3/2 D':D'),
+    and the strain rows of the block are dD/dy (the strain's rate is D).  So
+    d rate_seen_dot / dy_j = 3/2 D' : dD'/dy_j / (eps_dot_eff tau_rate) - delta_j / tau_rate.
+    A difference quotient of the norm itself is wrong wherever an increment moves D by more
+    than D: under mixed control the imposed stress is held by a Baumgarte relaxation, so an
+    increment of a stress or of the density (0.1 Pa, 1e-5 kg/m^3: 0.1-120 Pa of stress) moves
+    D by up to 0.02 1/s, fifteen times a quasi-static 1e-3 1/s, where |D'| is far from linear
+    (docs/model.md appendix A).  At D' = 0, where the norm has its kink, the row is kept."""
+    D = ydot[S_STRAIN:S_STRAIN + 6]
+    third = trace(D) / 3.0
+    D_dev = np.empty(6)
+    for k in range(6):
+        D_dev[k] = D[k] - (third if k < 3 else 0.0)
+    eff = math.sqrt(1.5 * max(double_dot(D_dev, D_dev), 0.0))
+    if not eff > 0.0:
+        return
+    dD_dev = np.empty(6)
+    row = o + S_RATE
+    for j in range(STATE_SIZE):
+        col = o + j
+        third = (J[o + S_STRAIN, col] + J[o + S_STRAIN + 1, col] + J[o + S_STRAIN + 2, col]) / 3.0
+        for k in range(6):
+            dD_dev[k] = J[o + S_STRAIN + k, col] - (third if k < 3 else 0.0)
+        J[row, col] = 1.5 * double_dot(D_dev, dD_dev) / (eff * K.tau_rate)
+    J[row, o + S_RATE] -= 1.0 / K.tau_rate
 
 
 @njit(cache=True)

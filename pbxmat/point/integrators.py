@@ -37,7 +37,12 @@ from numba import njit
 from pbxmat.errors import InputError, SolverError
 from pbxmat.kernel_cache import cvode_state, specialised
 from pbxmat.kernel_status import OK
-from pbxmat.material.model import Info, MaterialConstants, MaterialModel
+from pbxmat.material.model import (
+    Info,
+    MaterialConstants,
+    MaterialModel,
+    lagged_rate_jacobian_row,
+)
 from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
@@ -158,7 +163,9 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     round-off of another start.  A perturbation that would leave the model's range is taken
     backward; the block of a state outside it is zero (its rates are not-a-number,
     ``batch_rates``, so the Newton iteration fails there and CVODE retries with a shorter step
-    and a new Jacobian; a not-a-number block would poison every retry that reuses it)."""
+    and a new Jacobian; a not-a-number block would poison every retry that reuses it).  The row
+    of the lagged rate is the chain rule through the strain rows
+    (``pbxmat.material.model.lagged_rate_jacobian_row``)."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     JJ[:, :] = 0.0
@@ -191,6 +198,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                 yj[j] = yi[j]
                 for row in range(size):
                     JJ[i * size + row, i * size + j] = (F[row] - F0[row]) / h
+        lagged_rate_jacobian_row(JJ, i * size, F0, K)
     return -1, OK, 0, 0.0, 0.0
 
 
