@@ -9,7 +9,6 @@ import pytest
 
 from pbxmat.dropweight.column import simulate_column
 from pbxmat.dropweight.friction import shear_cap, wall_shear_bound
-from pbxmat.errors import SolverError
 from pbxmat.material import gurson
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.tensors import NORMAL, deviator, von_mises
@@ -43,11 +42,11 @@ def test_the_flow_stress_rises_with_pressure_at_slope_alpha_p(alpha_p):
     assert slope == pytest.approx(alpha_p, abs=0.01)
 
 
-@pytest.mark.xfail(raises=SolverError, strict=True,
-                   reason="the weak matrix collapses the 1e-9 porosity onto its floor f_min = "
-                   "1e-12, where the collapse rate jumps to 0: CVODE overshoots the floor by its "
-                   "f_c tolerance 1e-10 and f_c leaves its range (not fixed)")
 def test_the_shipped_weak_matrix_flows_at_slope_alpha_p_under_confinement():
+    """The weak matrix collapses the 1e-9 porosity onto its floor f_min = 1e-12 under 100-400
+    MPa, at a finite rate that is zero there: the point integrator stops at that root and holds
+    f_c on the floor (docs/model.md appendix A, "The porosity floor"), then the dense matrix
+    flows at the slope alpha_p = 0."""
     points = [triaxial_flow(0.0, P, file=shipped_file("pbx_hmx95.toml"))
               for P in (0.0, 1e8, 2e8, 4e8)]
     sigma_e, p = np.array(points).T

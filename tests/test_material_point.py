@@ -204,10 +204,7 @@ def test_rhs_call_ceiling(params):
 
 @pytest.mark.parametrize("which", [
     "v3",
-    pytest.param("shipped", marks=pytest.mark.xfail(strict=True, reason=(
-        "docs/model.md appendix A: the Lode kink is gone (100 % -> 1.5 %); the one-sided "
-        "quotient of the shear-damage row at its smooth minimum (rates ~1e-21 1/s, entries "
-        "~1e-14) still misses the 1 % bound by 1.5e-2 of that row's round-off scale"))),
+    "shipped",
 ])
 def test_batched_jacobian_is_the_block_diagonal_derivative(which, params, params_v3):
     """The one-call difference-quotient Jacobian against central differences taken one state
@@ -234,13 +231,17 @@ def test_batched_jacobian_is_the_block_diagonal_derivative(which, params, params
     assert np.all(J[:size, size:] == 0.0) and np.all(J[size:, :size] == 0.0)
     ref = np.zeros_like(J)
     f1, f2 = np.empty_like(y), np.empty_like(y)
+    f_c = model.layout["f_c"].start
     for j in range(y.size):
         h = 1e-4 * max(abs(y[j]), rhs.typical[j % size])
+        # a porosity held on its floor (the confined uniaxial-strain point of the shipped set)
+        # is a corner of the rates: there the derivative is the held side's, below the floor
+        corner = j % size == f_c and y[j] <= model.constants.f_min
         for sign, f in ((1.0, f1), (-1.0, f2)):
             yy = y.copy()
-            yy[j] += sign * h
+            yy[j] += sign * h if not corner else min(sign, 0.0) * h
             rhs(t[-1], yy, f)
-        ref[:, j] = (f1 - f2) / (2.0 * h)
+        ref[:, j] = (f1 - f2) / (h if corner else 2.0 * h)
     scale = np.abs(ref).max(axis=1, keepdims=True) + 1e-300  # per row: each rate's own scale
     # the bulk reaction's rows (Arrhenius rates ~1e-20 1/s near 300 K) are left out: their
     # one-sided quotients are at round-off (a 1e-14 increment changes a 3.5e-20 rate by 3.5e-34)

@@ -148,8 +148,12 @@ def plastic_flow(s: np.ndarray, p: float, sigma_e: float, f: float, f_sh: float,
     sigma_n_dir = 2.0 * sigma_e**2 / shear**2 + 3.0 * p * vol
     power = (1.0 - f - f_sh) * shear * eps_p_dot
     dgamma = power / sigma_n_dir
+    # the direction of the deviator of s: a trace of s (a difference quotient's increment of
+    # one normal component, a corrector's iterate) changes no volume (docs/model.md appendix A,
+    # "The porosity floor")
+    third = (s[0] + s[1] + s[2]) / 3.0
     for k in range(6):
-        D_p[k] = dgamma * 3.0 * s[k] / shear**2
+        D_p[k] = dgamma * 3.0 * (s[k] - (third if k < 3 else 0.0)) / shear**2
     for k in range(3):
         D_p[k] -= dgamma * vol
     return eps_p_dot, Y_flow, power

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import sksundae as sun
@@ -161,11 +162,13 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     increment * max(|y_j|, typical_j)) are solved from the point's current strain rate; the
     unperturbed rates come from the same start, so that the difference sees no control
     round-off of another start.  A perturbation that would leave the model's range is taken
-    backward; the block of a state outside it is zero (its rates are not-a-number,
-    ``batch_rates``, so the Newton iteration fails there and CVODE retries with a shorter step
-    and a new Jacobian; a not-a-number block would poison every retry that reuses it).  The row
-    of the lagged rate is the chain rule through the strain rows
-    (``pbxmat.material.model.lagged_rate_jacobian_row``)."""
+    the other way, and that of a porosity f_c on its floor f_min backward (above the floor the
+    collapse runs at a finite rate, which a difference quotient across that corner would put
+    into the Jacobian of a point held on the floor, ``PorosityFloor``); the block of a state
+    outside the range is zero (its rates are not-a-number, ``batch_rates``, so the Newton
+    iteration fails there and CVODE retries with a shorter step and a new Jacobian; a
+    not-a-number block would poison every retry that reuses it).  The row of the lagged rate is
+    the chain rule through the strain rows (``pbxmat.material.model.lagged_rate_jacobian_row``)."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     JJ[:, :] = 0.0
@@ -184,6 +187,8 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
             h = 0.0
             if j >= 0:
                 h = increment * max(abs(yi[j]), typical[j])
+                if j == S_FC and yi[j] <= K.f_min:
+                    h = -h  # a porosity on its floor stays there: the side it is held on
                 yj[j] = yi[j] + h
                 if range_violation(yj, f_c_slack) >= 0:  # difference backward at the boundary
                     h = -h
@@ -318,18 +323,78 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
                           variable="strain")
 
 
+class _Steps(NamedTuple):
+    """The times (m,) [s] and flat states (m, n * size) at CVODE's internal steps of a span."""
+
+    t: np.ndarray
+    y: np.ndarray
+
+
+class PorosityFloor:
+    """CVODE's event function of n points: f_c - f_min of each point whose true porosity lies
+    above its floor, a root where it falls onto it (direction -1, terminal).
+
+    Under a confinement above the collapse pressure a weak matrix's f_c falls onto its floor at
+    a finite rate, which is zero once it is there (``pbxmat.material.porosity``): a step across
+    that corner would carry f_c below the floor by CVODE's tolerance, so the span stops at the
+    root and goes on with f_c just below f_min (``hold``: by ``margin``, a thousandth of f_c's
+    absolute tolerance, so that the corrector's rounding cannot lift it back above the floor,
+    where at 400 MPa the collapse runs at 7e18 1/s per unit of porosity).  A point on its
+    floor stays there (the collapsible porosity f_c - f_min is zero, so its plastic flow has
+    no volume change, docs/model.md section 4), and its event is off from then on (1), as it
+    is for a point that starts there: the round-off of a dense matrix's f_c = 0 would
+    otherwise give roots without end (docs/model.md appendix A, "The porosity floor")."""
+
+    def __init__(self, y0: np.ndarray, f_min: float, margin: float) -> None:
+        self.f_min = f_min
+        self.margin = margin
+        self.slots = np.arange(y0.shape[0]) * STATE_SIZE + S_FC
+        self.held = y0[:, S_FC] <= f_min
+        self.terminal = [True] * y0.shape[0]
+        self.direction = [-1] * y0.shape[0]
+
+    def __call__(self, t: float, y: np.ndarray, g: np.ndarray) -> None:
+        g[:] = np.where(self.held, 1.0, y[self.slots] - self.f_min)
+
+    def hold(self, y: np.ndarray, points: np.ndarray) -> None:
+        """Set f_c of ``points`` in the flat state y onto the floor and turn their events off."""
+        y[self.slots[points]] = self.f_min - self.margin
+        self.held[points] = True
+
+
 def _cvode_span(solver: sun.cvode.CVODE, t0: float, y0: np.ndarray, stop: float,
-               model: MaterialModel, names: list[str]) -> sun.cvode.CVODEResult:
+               model: MaterialModel, names: list[str], floor: PorosityFloor) -> _Steps:
     """CVODE from a fresh start at (t0, y0) to ``stop``, the states at every internal step
-    (scikit-sundae's compiled one-step loop, ``solve`` over two times); a failure raises
-    SolverError with where and why."""
-    res = solver.solve(np.array([t0, stop]), y0)
-    if not res.success:
-        reached = res.t[:-1]  # the failed call's own time is not set on every failure
-        _check_finite(np.asarray(res.y[-1]), float(reached[-1]), model, names)
-        raise SolverError(f"CVODE: {res.message}", time_s=float(reached[-1]),
-                          point=", ".join(names))
-    return res
+    (scikit-sundae's compiled one-step loop, ``solve`` over two times); at a root of the
+    porosity ``floor`` the points whose f_c reached it are held there and CVODE starts afresh.
+    A failure raises SolverError with where and why."""
+    t_parts, y_parts = [], []
+    while True:  # each root holds one more point (else SolverError): at most n roots
+        res = solver.solve(np.array([t0, stop]), y0)
+        if not res.success:
+            reached = res.t[:-1]  # the failed call's own time is not set on every failure
+            _check_finite(np.asarray(res.y[-1]), float(reached[-1]), model, names)
+            raise SolverError(f"CVODE: {res.message}", time_s=float(reached[-1]),
+                              point=", ".join(names))
+        if res.status != 2:  # no root: the span is done
+            t_parts.append(res.t)
+            y_parts.append(res.y)
+            break
+        t0, y0 = float(res.t[-1]), np.array(res.y[-1], dtype=float)
+        fired = np.nonzero(np.asarray(res.i_events)[-1])[0]
+        if fired.size == 0 or floor.held[fired].any():
+            raise SolverError("CVODE reported a root of the porosity floor at no point above it",
+                              time_s=t0, point=", ".join(names), variable="f_c")
+        floor.hold(y0, fired)
+        t_parts.append(res.t[:-1])
+        y_parts.append(res.y[:-1])
+        if t0 >= stop:
+            t_parts.append(np.array([t0]))
+            y_parts.append(y0[None, :])
+            break
+    t, y = np.concatenate(t_parts), np.concatenate(y_parts)
+    later = np.append(t[1:] > t[:-1], True)  # a root at a step's time: the state held there
+    return _Steps(t[later], y[later])
 
 
 @counted  # SUNDIALS' messages off stdout, counted in stats["sundials_warnings"]
@@ -380,11 +445,13 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
     start = _time.perf_counter()
     stats: dict = {"method": method}
     if method == "cvode":
+        floor = PorosityFloor(y_start, model.constants.f_min, 1e-3 * f_c_slack)
         atol = np.concatenate([model.absolute_tolerance(scale=rtol / DEFAULT_RTOL,
                                                         strain_rate=p.strain_rate_scale())
                                for p in paths])
         options = dict(method="BDF", rtol=rtol, atol=atol, max_num_steps=max_num_steps,
-                       max_step=(t_out[-1] - t_out[0]) / 100.0, jacfn=rhs.jacobian)
+                       max_step=(t_out[-1] - t_out[0]) / 100.0, jacfn=rhs.jacobian,
+                       eventsfn=floor, num_events=n)
         if n > 1:
             options.update(linsolver="band", lband=size - 1, uband=size - 1)
         # CVODE steps on its own towards the next stop; it stops only where a linear path's
@@ -400,7 +467,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
         steps_t, steps_y = [np.array([t_now])], [y_now[None, :]]
         for span, stop in enumerate(stops):
             rhs.stop = float(stop)
-            res = _cvode_span(solver, t_now, y_now, rhs.stop, model, names)
+            res = _cvode_span(solver, t_now, y_now, rhs.stop, model, names, floor)
             inside = np.nonzero(span_of[1:] == span)[0] + 1
             Y = between_steps(res.t, res.y, t_out[inside]).reshape(inside.size, n, size)
             for k, Yk in zip(inside, Y, strict=True):
