@@ -18,7 +18,9 @@ the drop-weight model uses for its seven monitored points.
   Jacobian is a forward difference quotient taken in one vectorised evaluation: every point's
   state is perturbed in each slot at once and the control is solved for all the perturbed
   states together (``_BatchRHS.jacobian``), so a Jacobian costs about as much as two
-  right-hand sides instead of one per state variable.
+  right-hand sides instead of one per state variable.  A point whose true porosity falls
+  onto its floor f_min stops the span there (CVODE's root finding) and is held on it from then
+  on (``PorosityFloor``).
 - ``method="explicit"``: Heun's method (explicit, second order) with the fixed step ``dt``
   (default 5 ns, the source paper's step): the accuracy reference of the benchmarks and tests.
 
