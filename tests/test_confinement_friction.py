@@ -234,3 +234,23 @@ def test_a_drop_weight_run_reports_its_crack_friction_within_the_crack_work(tmp_
             # 10 J/m^3, above the crack work of a crack that hardly grew; negligible beside L2
             heat = entry["hotspot_friction_heat_J_m3"]
             assert 0.0 <= heat < 1e-3 * min(points[p]["hotspot_friction_heat_J_m3"] for p in "EFG")
+
+
+def test_a_porosity_that_falls_onto_its_floor_is_held_there():
+    """Under 400 MPa the weak matrix squeezes its 1e-9 porosity out at a finite rate: the
+    integrator stops at f_c = f_min and holds it there, a thousandth of f_c's tolerance (1e-13)
+    below, never near the range's end -1e-10; a matrix that starts on its floor (f0 = 0) has no
+    root and stays dense."""
+    from pbxmat.material.model import MaterialModel
+
+    params = load_parameters(shipped_file("pbx_hmx95.toml"),
+                             overrides=FLOW_ONLY + ["plasticity.alpha_p=0"])
+    f_min = MaterialModel(params).constants.f_min
+    h = run_test(params, "triaxial", 1e4, 0.15, 4e8, hotspots=False, n_out=61).history
+    f_c = h["porosity [-]"].to_numpy()
+    assert f_c[0] == pytest.approx(1e-9)
+    assert np.all(f_c >= f_min - 2e-13) and f_c[-1] == pytest.approx(f_min - 1e-13, abs=1e-15)
+    assert h["plastic_strain [-]"].iloc[-1] > 0.05
+    dense = load_parameters(V3, overrides=["plasticity.f0=0"])
+    h = run_test(dense, "triaxial", 1e4, 0.05, 4e8, hotspots=False, n_out=21).history
+    assert np.all(np.abs(h["porosity [-]"]) < 1e-15)
