@@ -15,12 +15,15 @@ the work, the outputs) and what it found, new and baseline alternately, ``--repe
 
 Both environments use their usual kernel caches (run a command once in each before, or expect
 the first repetition to include a compile).  Each runs on its own parameters (``--baseline-root``
-passes the baseline checkout's own data/pbx_hmx95.toml).
+passes the baseline checkout's own data/pbx_hmx95.toml); ``--params FILE`` gives the new code
+another file.  The shipped set of 1b2f049 is this checkout's data/pbx_hmx95_v3.toml (the same
+values, with the v4 sliding off), so ``--params data/pbx_hmx95_v3.toml`` compares the code on the
+same material; without it the new code runs the v4 default, whose searches and shots differ.
 
 Usage::
 
     python benchmarks/studies.py --baseline-root /tmp/pbxmat-base-1b2f049 [--repeat 3]
-        [--sobol-n 4] [--skip-campaign] [--skip-sobol] [--csv PATH]
+        [--sobol-n 4] [--skip-campaign] [--skip-sobol] [--params FILE] [--csv PATH]
 """
 
 from __future__ import annotations
@@ -93,10 +96,12 @@ def main() -> None:
     parser.add_argument("--skip-campaign", action="store_true")
     parser.add_argument("--skip-sobol", action="store_true")
     parser.add_argument("--skip-baseline", action="store_true", help="time the new code only")
+    parser.add_argument("--params", default=None, metavar="FILE",
+                        help="parameter file of the new code's runs [default: its shipped set]")
     add_baseline_option(parser)
     parser.add_argument("--csv", default=None, metavar="PATH", help="write the tables as CSV")
     args = parser.parse_args()
-    new = current_environment()
+    new = current_environment().with_params(args.params)
     base = (None if args.skip_baseline
             else baseline_environment(args.baseline_python, args.baseline_root))
     envs = [new] if base is None else [new, base]

@@ -78,3 +78,26 @@ def test_void_rhs_call_ceiling(props):
     t, f, fdot, Y = collapse(props)
     res = solve_void_hotspot(props, t, f, fdot, Y, np.zeros_like(t))
     assert res.nfev < 400 and res.njev < 15
+
+
+def test_a_point_whose_porosity_undershoots_zero_by_its_tolerance_gets_its_void_hot_spot():
+    """The point driver lets f_c undershoot 0 by its absolute tolerance (range_violation); the
+    point's void hot spot takes that f_c at 0 rather than refusing the forcing (a scattered
+    campaign tablet at 7 m/s stopped with 'allowed porosity >= 0' before)."""
+    import pandas as pd
+
+    from pbxmat.point.hotspots import solve_point_hotspots
+
+    params = load_parameters()
+    props = HotspotProperties.from_parameters(params)
+    t, f, fdot, Y = collapse(props, n=101)
+    zeros = np.zeros_like(t)
+    history = pd.DataFrame({"time [s]": t, "T_mech [K]": props.T0 + zeros,
+                            "face_heat [J/m^2]": zeros, "face_shear [Pa]": zeros,
+                            "porosity_rate [1/s]": fdot, "matrix_strength [Pa]": Y})
+    undershoot = np.where(t > 15e-6, -6e-9, f)  # the f_c of the campaign's tablet after collapse
+    clipped = solve_point_hotspots(params, history.assign(**{"porosity [-]": np.maximum(
+        undershoot, 0.0)})).results["void"]
+    given = solve_point_hotspots(params, history.assign(**{"porosity [-]": undershoot}))
+    np.testing.assert_array_equal(given.results["void"].T_void, clipped.T_void)
+    assert given.results["void"].T_void.max() > props.T0 + 1.0

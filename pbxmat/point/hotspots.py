@@ -120,8 +120,10 @@ def solve_point_hotspots(params: Parameters, history: pd.DataFrame,
                                                Integral(face_heat), heating, t_out=t_out)
     rate = source["porosity_rate [1/s]"].to_numpy()
     if np.any(rate < 0.0):
+        # f_c may undershoot 0 by the integration's absolute tolerance (the point driver's range
+        # check allows it, pbxmat.point.integrators.range_violation); the pore it sizes has f >= 0
         results["void"] = solve_void_hotspot(
-            props, t, source["porosity [-]"].to_numpy(), rate,
+            props, t, np.maximum(source["porosity [-]"].to_numpy(), 0.0), rate,
             source["matrix_strength [Pa]"].to_numpy(), heating, t_out=t_out)
     if wall is not None:
         shear = _on_grid(wall[0], np.abs(wall[1]), t)
