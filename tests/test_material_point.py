@@ -500,3 +500,39 @@ def test_the_control_convergence_test_accepts_an_exactly_satisfied_system():
         res = np.zeros(6)
         res[0] = 10.0 * CONTROL_RTOL * scale[0]
         assert not _converged(res, a, b, D, stress_rate, g_dot, A, CONTROL_RTOL, scale)
+
+
+def test_the_lagged_rate_row_of_the_jacobian_holds_at_a_quasi_static_flowing_state(params):
+    """At 1e-3 1/s an increment of the density or of a stress moves the strain rate D by more
+    than D itself (the imposed stress's Baumgarte relaxation), so a forward quotient of
+    |D'| was wrong there (the wrong sign in the density column; 8 where the shear-stress columns
+    are 0).  The row of rate_seen, by the chain rule through the strain rows, against central
+    differences of increments small enough for |D'| to be linear (1e-4 of each tolerance)."""
+    from pbxmat.material.model import MaterialModel
+    from pbxmat.point.integrators import _BatchRHS, integrate
+    from pbxmat.point.loading import ready_made
+
+    model = MaterialModel(params)
+    path = ready_made("uniaxial-tension", 1e-3, 0.03)
+    t = np.linspace(0.0, 10.0, 11)
+    y = integrate(model, [path], t).y[0, -1].copy()
+    assert model.state_terms(y[None, :])["eps_p_dot"][0] > 1e-4  # flowing
+    rhs = _BatchRHS(model, [path], np.zeros(1, dtype=bool), 1e-6,
+                    typical=model.absolute_tolerance(scale=1e6), f_c_slack=1e-10)
+    f0 = np.empty_like(y)
+    rhs(t[-1], y, f0)
+    J = np.empty((y.size, y.size))
+    rhs.jacobian(t[-1], y, f0, J)
+    row = model.layout["rate_seen"].start
+    atol = model.absolute_tolerance(strain_rate=path.strain_rate_scale())
+    ref = np.empty(y.size)
+    f1, f2 = np.empty_like(y), np.empty_like(y)
+    for j in range(y.size):
+        h = 1e-4 * atol[j]
+        for sign, f in ((1.0, f1), (-1.0, f2)):
+            yy = y.copy()
+            yy[j] += sign * h
+            rhs(t[-1], yy, f)
+        ref[j] = (f1[row] - f2[row]) / (2.0 * h)
+    weight = np.abs(ref * atol)  # each column's effect at its own tolerance
+    assert np.max(np.abs(J[row] - ref) * atol) < 1e-2 * weight.max()
