@@ -22,6 +22,20 @@ prunes the directories of other source versions that have not been used for a da
 (:func:`prune`), keeping the few most recently used ones (other checkouts on the same machine).
 ``pbxmat cache --info`` and ``--clear`` show and remove the cache (:func:`cache_info`,
 :func:`clear`).
+
+What a cold start compiles (:func:`internal`).  numba compiles every kernel a kernel calls as a
+library of its own, with that callee's whole call tree linked in, optimised and turned into
+machine code again: a deep chain of kernels (the column's time step, the tablet update, the
+material update, the mixed-control solve) repeats the LLVM work of its lower levels once per
+level.  Two declarations keep that down without touching the kernels' arithmetic:
+
+- a kernel only ever called from other kernels is declared :func:`internal`: no Python entry
+  (numba's CPython and C wrappers, which unbox the large named tuples argument by argument) is
+  compiled for it;
+- a thin or single-caller level of such a chain is inlined into its caller at numba's IR level
+  (``internal(inline=True)`` or ``njit(inline="always")``), so that it is no library of its own.
+  Inlining a kernel that has many callers instead grows the type inference and the LLVM passes
+  of every caller (both superlinear in a function's size), so only a few chain levels are.
 """
 
 from __future__ import annotations
@@ -326,6 +340,47 @@ def info_text(versions: list[CacheVersion], root: Path | None = None) -> str:
     if not any(v.current for v in versions):
         lines.append(f"  {PREFIX}{source_hash()}  this source: not compiled yet")
     return "\n".join(lines)
+
+
+def _internal_class() -> type:
+    """The dispatcher class of :func:`internal` kernels: numba's CPU dispatcher whose call from
+    Python raises a TypeError (it has no Python entry to call; numba would jump to a missing
+    wrapper)."""
+    from numba.core.registry import CPUDispatcher
+
+    class InternalKernel(CPUDispatcher):
+        def __call__(self, *args: Any, **kwargs: Any) -> Any:
+            raise TypeError(f"{self.py_func.__module__}.{self.py_func.__qualname__} is an "
+                            "internal kernel: it can only be called from a compiled kernel")
+
+    return InternalKernel
+
+
+_INTERNAL_CLASS: list[type] = []
+
+
+def internal(function: Callable[..., Any] | None = None, *,
+             inline: bool = False) -> Any:
+    """Decorate a kernel that is only called from other kernels (``@internal`` or
+    ``@internal(inline=True)``): compiled and cached as ``njit(cache=True)`` is, but without the
+    Python entry numba would build for it, and with ``inline`` inlined into each caller at
+    numba's IR level (a thin or single-caller level of a call chain; module docstring).
+    Calling it from Python raises a TypeError."""
+    from numba import njit
+
+    options: dict[str, Any] = {"cache": True, "no_cpython_wrapper": True,
+                               "no_cfunc_wrapper": True}
+    if inline:
+        options["inline"] = "always"
+
+    def decorate(fn: Callable[..., Any]) -> Any:
+        if not _INTERNAL_CLASS:
+            _INTERNAL_CLASS.append(_internal_class())
+        kernel = njit(**options)(fn)
+        kernel.__class__ = _INTERNAL_CLASS[0]
+        return kernel
+
+    return decorate if function is None else decorate(function)
 
 
 def cvode_state(size: int) -> np.ndarray:

@@ -10,13 +10,14 @@ column's control matrices fail on the same matrices.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from pbxmat.kernel_cache import internal
 
 #: the relative pivot below which a matrix counts as singular
 SINGULAR_PIVOT = 1e-13
 
 
-@njit(cache=True, inline="always")
+@internal(inline=True)
 def _largest_entry(J: np.ndarray) -> float:
     top = 0.0
     for i in range(J.shape[0]):
@@ -25,7 +26,7 @@ def _largest_entry(J: np.ndarray) -> float:
     return top
 
 
-@njit(cache=True)
+@internal
 def solve_linear(J: np.ndarray, r: np.ndarray, x: np.ndarray) -> bool:
     """x = J^-1 r (n,) by Gaussian elimination with partial pivoting (J and r are overwritten);
     False if J is singular (module docstring)."""
@@ -58,7 +59,7 @@ def solve_linear(J: np.ndarray, r: np.ndarray, x: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@internal
 def invert(J: np.ndarray, inv: np.ndarray) -> bool:
     """inv = J^-1 (n, n) by Gauss-Jordan elimination with partial pivoting (J is overwritten);
     False if J is singular (module docstring)."""

@@ -16,14 +16,30 @@ from typing import NamedTuple
 import numba
 import numpy as np
 import pytest
+from numba.core.caching import NullCache
 
 from pbxmat import kernel_cache
-from pbxmat.kernel_cache import specialised
+from pbxmat.kernel_cache import internal, specialised
 
 
 @numba.njit
 def _first(a, b):
     return a[0]
+
+
+@internal
+def _scaled(x, k):
+    return k * x
+
+
+@internal(inline=True)
+def _offset(x):
+    return x + 0.25
+
+
+@numba.njit
+def _through_internal_kernels(x, k):
+    return _offset(_scaled(x, k))
 
 
 class _Pair(NamedTuple):
@@ -231,3 +247,20 @@ def test_the_cache_command_shows_and_clears_only_kernel_directories(tmp_path):
     assert cleared.returncode == 0
     assert cleared.stdout.startswith("removed 2 kernel cache directories")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_an_internal_kernel_runs_in_kernels_and_refuses_a_python_call():
+    """An internal kernel (called or inlined) computes in its caller what its Python source
+    does; called from Python it raises one TypeError naming it (numba would jump to the Python
+    entry it does not compile)."""
+    assert _through_internal_kernels(1.5, 3) == 1.5 * 3 + 0.25
+    assert _through_internal_kernels(-2.0, 7) == _offset.py_func(_scaled.py_func(-2.0, 7))
+    for kernel in (_scaled, _offset):
+        assert kernel.targetoptions["no_cpython_wrapper"]
+        assert not isinstance(kernel._cache, NullCache)  # cached on disk like every kernel
+    assert _offset.targetoptions["inline"] == "always"
+    assert "inline" not in _scaled.targetoptions
+    with pytest.raises(TypeError, match="_scaled is an internal kernel"):
+        _scaled(1.0, 2)
+    with pytest.raises(TypeError, match="_offset is an internal kernel"):
+        _offset(1.0)

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from pbxmat.dropweight.friction import implicit_friction
+from pbxmat.kernel_cache import internal
 
 BASE = -1
 
@@ -86,7 +87,7 @@ def new_chain(M_hammer: float, rho_st: float, E_st: float, H_pillar: float, area
                  t0=t0, cells=cells, k_p=E_st * area / h_p if pillar_cells else 0.0, area=area)
 
 
-@njit(cache=True)
+@internal
 def forces(c: Chain, w: np.ndarray, sigma_zz: np.ndarray, f: np.ndarray) -> None:
     """Nodal forces f [N] (downward positive) from pillar strains and tablet stresses."""
     f[:] = 0.0
@@ -108,7 +109,7 @@ def gap(c: Chain, k: int, w: np.ndarray) -> float:
     return (0.0 if j == BASE else w[j]) - w[i]
 
 
-@njit(cache=True)
+@internal
 def accelerations(c: Chain, f: np.ndarray, w: np.ndarray, time: float, a: np.ndarray,
                   lam: np.ndarray) -> None:
     """Accelerations a [m/s^2] with the contact constraints, and the contact forces lam [N].
@@ -141,7 +142,7 @@ def accelerations(c: Chain, f: np.ndarray, w: np.ndarray, time: float, a: np.nda
                 c.n_releases[0] += 1
 
 
-@njit(cache=True)
+@internal
 def merge(c: Chain, k: int, v: np.ndarray) -> float:
     """Put pair k in contact with conserved momentum; return the kinetic energy lost [J]."""
     i, j = c.pairs[k, 0], c.pairs[k, 1]
@@ -156,7 +157,7 @@ def merge(c: Chain, k: int, v: np.ndarray) -> float:
     return lost
 
 
-@njit(cache=True)
+@internal
 def close_gaps(c: Chain, w: np.ndarray, v: np.ndarray) -> tuple[float, bool]:
     """Merge the separated pairs whose gap has closed: (kinetic energy lost [J], any merged)."""
     lost = 0.0
@@ -168,7 +169,7 @@ def close_gaps(c: Chain, w: np.ndarray, v: np.ndarray) -> tuple[float, bool]:
     return lost, merged
 
 
-@njit(cache=True)
+@internal
 def pillar_energy(c: Chain, w: np.ndarray) -> float:
     """Elastic energy of both pillars [J]."""
     energy = 0.0
@@ -179,7 +180,7 @@ def pillar_energy(c: Chain, w: np.ndarray) -> float:
     return energy
 
 
-@njit(cache=True)
+@internal
 def wall_friction_step(c: Chain, v: np.ndarray, bound: np.ndarray, trib: np.ndarray,
                        v_ref: float, dt: float, tau_nodes: np.ndarray) -> tuple[float, bool]:
     """Apply the sleeve's friction over dt to the tablet nodes (updates v in place).

@@ -59,6 +59,7 @@ from pbxmat.dropweight.tablet import (
     tablet_step,
 )
 from pbxmat.errors import InputError, SolverError
+from pbxmat.kernel_cache import internal
 from pbxmat.kernel_status import FRICTION_FAILED, SAMPLES_FULL
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
@@ -261,7 +262,7 @@ def _new_state(chain: Chain, cells: int, samples: int) -> ColumnState:
         s_energy=np.zeros((samples, len(ENERGY_COLUMNS))))
 
 
-@njit(cache=True)
+@internal
 def _sleeve_pressure(cs: ColumnSetup, eps_rr: float) -> float:
     """p_w = k_sleeve max(R_tab eps_rr - g, 0) [Pa] (docs/model.md section 9, v3)."""
     return cs.k_s * max(cs.R_tab * eps_rr - cs.clearance, 0.0)
@@ -309,7 +310,7 @@ def _record(cs: ColumnSetup, c: Chain, pts: Points, st: ColumnState, time: float
     st.clock[_SAMPLES] = k + 1
 
 
-@njit(cache=True)
+@internal
 def _wave_speed(pts: Points, rho: float) -> float:
     top = 0.0
     for j in range(pts.info.shape[0]):

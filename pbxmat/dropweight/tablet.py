@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from pbxmat.kernel_cache import internal
 from pbxmat.kernel_status import NON_FINITE, OK, SINGULAR
 from pbxmat.linalg import invert, solve_linear
 from pbxmat.material.elastic import elastic_solve
@@ -97,7 +98,7 @@ def new_tablet(y0: np.ndarray) -> TabletState:
 
 
 # -- control rows ------------------------------------------------------------------------------
-@njit(cache=True, inline="always")
+@internal(inline=True)
 def _controls_of(kR: float, gap_strain: float, pressing: bool, a: np.ndarray, b: np.ndarray,
                  target: np.ndarray, eps_zz: float) -> None:
     """(a, b) and the imposed values of one cell: axial strain eps_zz; on the sleeve
@@ -114,14 +115,14 @@ def _controls_of(kR: float, gap_strain: float, pressing: bool, a: np.ndarray, b:
         target[0] = target[1] = kR * gap_strain
 
 
-@njit(cache=True)
+@internal(inline=True)
 def _contradicted(s: TabletSetup, pressing: bool, eps1_rr: float) -> bool:
     """The end strain contradicts the sleeve branch: pressing needs eps_rr >= g/R, free needs
     eps_rr <= g/R."""
     return eps1_rr < s.gap_strain if pressing else eps1_rr > s.gap_strain
 
 
-@njit(cache=True)
+@internal(inline=True)
 def _solve(m: Material, y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray,
            g_dot: np.ndarray, info: np.ndarray, ydot: np.ndarray) -> int:
     """The iterating mixed-control solve (exact for the elastic tablet): D in place, the rates
@@ -132,7 +133,7 @@ def _solve(m: Material, y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarr
 
 
 # -- strain rate of one cell -------------------------------------------------------------------
-@njit(cache=True)
+@internal
 def _branch_rate(s: TabletSetup, y: np.ndarray, sigma: np.ndarray, eps: np.ndarray,
                  D: np.ndarray, eps_zz: float, dt: float, pressing: bool, one_pass: bool,
                  terms: np.ndarray, prior: np.ndarray, D1: np.ndarray, info1: np.ndarray,
@@ -172,7 +173,7 @@ def _branch_rate(s: TabletSetup, y: np.ndarray, sigma: np.ndarray, eps: np.ndarr
     return OK
 
 
-@njit(cache=True)
+@internal(inline=True)
 def _cell_rate(s: TabletSetup, y: np.ndarray, sigma: np.ndarray, eps: np.ndarray,
                D: np.ndarray, eps_zz: float, dt: float, one_pass: bool, terms: np.ndarray,
                prior: np.ndarray, D1: np.ndarray, info1: np.ndarray, ydot: np.ndarray) -> int:
@@ -188,7 +189,7 @@ def _cell_rate(s: TabletSetup, y: np.ndarray, sigma: np.ndarray, eps: np.ndarray
 
 
 # -- full update -------------------------------------------------------------------------------
-@njit(cache=True)
+@internal(inline=True)
 def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, time: float,
                  work: np.ndarray, diss: np.ndarray) -> None:
     """Update every cell by dt to the axial strains eps_zz (n,): work (n,) and diss (n, 3) get
@@ -252,7 +253,7 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
 
 
 # -- multirate macro step ----------------------------------------------------------------------
-@njit(cache=True)
+@internal(inline=True)
 def _predict(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, time: float,
              work: np.ndarray, diss: np.ndarray) -> None:
     """One step of the open macro step (the rates info stays the start state's until it
@@ -306,7 +307,7 @@ def tablet_start(s: TabletSetup, t: TabletState) -> None:
     start_points(s.material, t.points)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tablet_step(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, time: float,
                 work: np.ndarray, diss: np.ndarray) -> None:
     """Advance every cell by dt to the axial strains eps_zz (n,) in the update mode of the

@@ -36,7 +36,7 @@ from pbxmat.hotspot.forcing import PiecewiseForcing
 from pbxmat.hotspot.kinetics import MELT_WIDTH_K, enthalpy, temperature, temperature_of
 from pbxmat.hotspot.mesh import FVMesh
 from pbxmat.hotspot.properties import HotspotProperties
-from pbxmat.kernel_cache import cvode_state, specialised
+from pbxmat.kernel_cache import cvode_state, internal, specialised
 from pbxmat.material.thermal import arrhenius_rate
 from pbxmat.step_interpolation import between_steps
 from pbxmat.sundials_output import counted
@@ -164,7 +164,7 @@ class Trajectory:
 
 
 # -- compiled kernels --------------------------------------------------------------------------
-@njit(cache=True)
+@internal
 def forcing_at(src: Source, time: float, out: np.ndarray) -> None:
     """The forcing channels at ``time`` [s]: the interval's quadratic, held outside the grid."""
     t = src.t

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from pbxmat.kernel_cache import internal
 from pbxmat.kernel_status import OK, SINGULAR
 from pbxmat.linalg import solve_linear
 from pbxmat.material.state import (
@@ -90,7 +91,7 @@ class ElasticTablet:
         return D, info[I_SIGDOT:I_SIGDOT + 6].copy()
 
 
-@njit(cache=True)
+@internal
 def _stress_of(strain: np.ndarray, K: ElasticConstants, out: np.ndarray) -> None:
     """out = C : strain (6,) [Pa]."""
     tr = strain[0] + strain[1] + strain[2]
@@ -98,7 +99,7 @@ def _stress_of(strain: np.ndarray, K: ElasticConstants, out: np.ndarray) -> None
         out[k] = 2.0 * K.G * strain[k] + (K.lam * tr if k < 3 else 0.0)
 
 
-@njit(cache=True)
+@internal
 def elastic_state_terms(y: np.ndarray, K: ElasticConstants, info: np.ndarray) -> None:
     """The info row of the elastic state y (the ``state_terms`` protocol)."""
     info[:] = 0.0
@@ -119,7 +120,7 @@ def elastic_state_terms(y: np.ndarray, K: ElasticConstants, info: np.ndarray) ->
     info[I_WAVE] = K.K + 4.0 / 3.0 * K.G
 
 
-@njit(cache=True)
+@internal
 def elastic_rates_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: ElasticConstants,
                      ydot: np.ndarray) -> None:
     """State rate (the strain rate D) and the stress rate C : D into info (``rates_at``)."""

@@ -13,8 +13,10 @@ from __future__ import annotations
 
 from numba import njit
 
+from pbxmat.kernel_cache import internal
 
-@njit(cache=True)
+
+@internal
 def mie_gruneisen(rho_s: float, e: float, rho_s0: float, c_B: float, s_H: float,
                   Gamma: float) -> tuple[float, float, float]:
     """Dense-matrix pressure p_s [Pa] with dp_s/drho_s [Pa m^3/kg] and dp_s/de [Pa kg/J]."""

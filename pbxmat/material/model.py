@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from pbxmat.kernel_cache import internal
 from pbxmat.material import crack_growth, dominant_crack, eos, gurson, porosity, thermal
 from pbxmat.material.state import (
     I_A,
@@ -196,7 +197,7 @@ class MaterialConstants(NamedTuple):
 
 
 # -- kernels of one point ------------------------------------------------------------------------
-@njit(cache=True)
+@internal
 def friction_in_force(sliding: float, K: MaterialConstants) -> float:
     """mu = mu_s + (mu_k - mu_s) sliding [-]: static friction until the crack slides, kinetic
     friction mu_k = min(mu_d, mu_s) while it slides (docs/model.md section 7.1, v3).  A kinetic
@@ -207,7 +208,7 @@ def friction_in_force(sliding: float, K: MaterialConstants) -> float:
     return K.mu_s + (min(K.mu_d, K.mu_s) - K.mu_s) * min(max(sliding, 0.0), 1.0)
 
 
-@njit(cache=True)
+@internal
 def slip_drive(sigma1: float, sigma3: float, mu: float) -> float:
     """<tau - mu |sigma_n|> = <R_m S + mu pbar> on the friction plane tan 2theta = 1/mu [Pa]
     (S = sqrt(1 + mu^2); docs/model.md sections 3, 7.1)."""
@@ -215,7 +216,7 @@ def slip_drive(sigma1: float, sigma3: float, mu: float) -> float:
     return max(0.5 * (sigma1 - sigma3) * S + 0.5 * mu * (sigma1 + sigma3), 0.0)
 
 
-@njit(cache=True)
+@internal
 def slip(sigma1: float, sigma3: float, c: float, mu: float, K: MaterialConstants) -> float:
     """Mean slip of a closed penny crack on the friction plane [m] (docs/model.md section 7.1).
 
@@ -226,7 +227,7 @@ def slip(sigma1: float, sigma3: float, c: float, mu: float, K: MaterialConstants
     return K.slip_factor * slip_drive(sigma1, sigma3, mu) * c / G_eff
 
 
-@njit(cache=True)
+@internal
 def explicit_stiffness(K: MaterialConstants) -> float:
     """The stiffness rate [1/s] of the state's rates without the plastic flow: the fastest Maxwell
     element and the lags of tau_rate (LAG_STIFFNESS / tau_rate; docs/model.md, "runaway
@@ -234,7 +235,7 @@ def explicit_stiffness(K: MaterialConstants) -> float:
     return max(K.r_max, LAG_STIFFNESS / K.tau_rate)
 
 
-@njit(cache=True)
+@internal
 def plastic_stiffness(G_eff: float, eps_p_dot: float, Y_M: float, K: MaterialConstants) -> float:
     """The stiffness rate [1/s] of the overstress law at the matrix plastic strain rate eps_p_dot
     [1/s], flow stress Y_M [Pa] and effective shear modulus G_eff [Pa]: 3 G_eff eps_p_dot /
@@ -348,7 +349,7 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
     info[I_RATE] = rate_seen
 
 
-@njit(cache=True)
+@internal
 def _volumetric_rates(info: np.ndarray, D: np.ndarray,
                       K: MaterialConstants) -> tuple[float, float, float, float, float]:
     """tr D [1/s], the stress power sigma : D [W/m^3], e_dot [J/(kg s)], rho_dot
@@ -362,7 +363,7 @@ def _volumetric_rates(info: np.ndarray, D: np.ndarray,
     return tr_D, stress_power, e_dot, rho_dot, p_dot
 
 
-@njit(cache=True)
+@internal
 def _elastic_deviator_rate(info: np.ndarray, D: np.ndarray, D_dev: np.ndarray,
                            e_star: np.ndarray) -> None:
     """D' and the elastic deviatoric strain rate e* = D' - D'_p (6,) [1/s]."""
@@ -450,7 +451,7 @@ def rates_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: MaterialConstant
     ydot[S_FACEHEAT] = info[I_QEL] + info[I_QP]
 
 
-@njit(cache=True)
+@internal
 def slip_rate(info: np.ndarray, K: MaterialConstants) -> float:
     """d delta/dt [m/s] of the mean slip of the dominant closed crack (docs/model.md section 7.1),
     from the state's terms and the stress rate in ``info``; also written into info.
@@ -472,7 +473,7 @@ def slip_rate(info: np.ndarray, K: MaterialConstants) -> float:
     return rate
 
 
-@njit(cache=True)
+@internal
 def crack_face_friction(info: np.ndarray, slip_dot: float, K: MaterialConstants) -> float:
     """The friction heat of the closed shear crack's faces (docs/model.md section 7.1, v4); writes
     the sliding speeds and the capped face fluxes into info and returns the heat per volume
@@ -510,7 +511,7 @@ def crack_face_friction(info: np.ndarray, slip_dot: float, K: MaterialConstants)
     return power
 
 
-@njit(cache=True)
+@internal
 def _sliding_rate(state: float, info: np.ndarray, K: MaterialConstants) -> float:
     """d(sliding)/dt [1/s] of the friction state ``state`` (docs/model.md section 7.1, v3), from
     the sliding speeds in ``info`` (:func:`crack_face_friction`).

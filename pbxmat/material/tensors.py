@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
+from pbxmat.kernel_cache import internal
+
 COMPONENTS = ("xx", "yy", "zz", "yz", "xz", "xy")
 #: weights that turn a component-wise product into the double contraction a:b
 WEIGHTS = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
@@ -21,7 +23,7 @@ NORMAL = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
 _INDEX = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
 
 
-@njit(cache=True)
+@internal
 def double_dot(a: np.ndarray, b: np.ndarray) -> float:
     """a : b of two Voigt tensors [product of their units]."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + 2.0 * (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
@@ -33,7 +35,7 @@ def trace(a: np.ndarray) -> float:
     return a[0] + a[1] + a[2]
 
 
-@njit(cache=True)
+@internal
 def deviator_into(a: np.ndarray, out: np.ndarray) -> None:
     """out = a - tr(a)/3 I."""
     third = (a[0] + a[1] + a[2]) / 3.0
@@ -75,7 +77,7 @@ def to_matrix(a: np.ndarray) -> np.ndarray:
     return m
 
 
-@njit(cache=True)
+@internal
 def principal_axes(sigma: np.ndarray, n1: np.ndarray, n3: np.ndarray) -> tuple[float, float, float]:
     """Principal values (s1 >= s2 >= s3) of a Voigt tensor by cyclic Jacobi rotations, with the
     unit directions n1 (3,) of s1 and n3 (3,) of s3.
@@ -134,7 +136,7 @@ def principal_values(sigma: np.ndarray) -> tuple[float, float, float]:
     return principal_axes(sigma, np.empty(3), np.empty(3))
 
 
-@njit(cache=True)
+@internal
 def normal_component(sigma: np.ndarray, n: np.ndarray) -> float:
     """n . sigma . n of a Voigt tensor along the unit vector n (3,)."""
     return (sigma[0] * n[0] * n[0] + sigma[1] * n[1] * n[1] + sigma[2] * n[2] * n[2]

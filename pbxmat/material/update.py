@@ -67,6 +67,7 @@ import numpy as np
 from numba import njit
 
 from pbxmat.errors import SolverError
+from pbxmat.kernel_cache import internal
 from pbxmat.kernel_status import NON_FINITE, NOT_CONVERGED, SINGULAR, TOO_STIFF
 from pbxmat.material.elastic import (
     ElasticConstants,
@@ -191,7 +192,7 @@ RUNTIME_FALSE = np.zeros(1, np.bool_)
 
 
 # -- the kinds' kernels ------------------------------------------------------------------------
-@njit(cache=True)
+@internal
 def terms_of(m: Material, y: np.ndarray, info: np.ndarray) -> None:
     """The state terms of y into info (``state_terms`` of the kind; not burning)."""
     if m.kind == PBX:
@@ -200,7 +201,7 @@ def terms_of(m: Material, y: np.ndarray, info: np.ndarray) -> None:
         elastic_state_terms(y, m.Ke, info)
 
 
-@njit(cache=True)
+@internal
 def rates_of(m: Material, y: np.ndarray, info: np.ndarray, D: np.ndarray,
              ydot: np.ndarray) -> None:
     """The state rate ydot at D from the state terms in info, whose strain-rate slots it fills
@@ -211,7 +212,7 @@ def rates_of(m: Material, y: np.ndarray, info: np.ndarray, D: np.ndarray,
         elastic_rates_at(y, info, D, m.Ke, ydot)
 
 
-@njit(cache=True)
+@internal
 def stress_rate_of(m: Material, y: np.ndarray, info: np.ndarray, D: np.ndarray) -> None:
     """The stress rate at D into info's stress_rate slots (``stress_rate_at``: bit for bit the
     stress rate of the full rates)."""
@@ -221,7 +222,7 @@ def stress_rate_of(m: Material, y: np.ndarray, info: np.ndarray, D: np.ndarray) 
         elastic_rates_at(y, info, D, m.Ke, np.empty(STATE_SIZE))
 
 
-@njit(cache=True)
+@internal
 def all_finite(x: np.ndarray) -> bool:
     """Every entry of x is finite."""
     for v in x.ravel():
@@ -231,7 +232,7 @@ def all_finite(x: np.ndarray) -> bool:
 
 
 # -- one point -------------------------------------------------------------------------------
-@njit(cache=True)
+@internal
 def rates_from_terms(m: Material, y: np.ndarray, terms: np.ndarray, D: np.ndarray,
                      info1: np.ndarray, ydot: np.ndarray) -> None:
     """The rates info info1 and the state rate ydot of the state y at D from its state terms."""
@@ -239,7 +240,7 @@ def rates_from_terms(m: Material, y: np.ndarray, terms: np.ndarray, D: np.ndarra
     rates_of(m, y, info1, D, ydot)
 
 
-@njit(cache=True)
+@internal
 def _plastic_stiffness_of(m: Material, info: np.ndarray) -> float:
     """The plastic part of the stiffness rate [1/s] of the state whose terms are in info."""
     if m.kind != PBX:
@@ -247,7 +248,7 @@ def _plastic_stiffness_of(m: Material, info: np.ndarray) -> float:
     return plastic_stiffness(0.5 * info[I_A], info[I_EPDOT], info[I_YM], m.K)
 
 
-@njit(cache=True)
+@internal
 def too_stiff_for_euler(m: Material, info0: np.ndarray, terms1: np.ndarray, dt: float) -> bool:
     """Forward Euler over dt [s] cannot follow the plastic flow of a step from the state with
     terms info0 to the state with terms terms1: the overstress law's stiffness rate at either end
@@ -256,7 +257,7 @@ def too_stiff_for_euler(m: Material, info0: np.ndarray, terms1: np.ndarray, dt: 
         > STIFFNESS_LIMIT
 
 
-@njit(cache=True)
+@internal
 def _step_at(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.ndarray, q: float,
              direction: np.ndarray, info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray,
              terms1: np.ndarray) -> float:
@@ -275,7 +276,7 @@ def _step_at(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.ndar
     return math.log1p(terms1[I_EPDOT] / e0) - math.log1p(q / e0)
 
 
-@njit(cache=True)
+@internal
 def _flow_along(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.ndarray,
                 direction: np.ndarray, g: float, sigma_e: float, Y_M: float, floor_cap: float,
                 info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray, terms1: np.ndarray) -> bool:
@@ -327,7 +328,7 @@ def _flow_along(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.n
     return False
 
 
-@njit(cache=True)
+@internal
 def _trial_direction(terms1: np.ndarray, direction: np.ndarray) -> float:
     """The plastic slots per unit eps_p_dot of the trial state whose terms are in terms1 into
     direction; returns the trial's eps_p_dot [1/s] (direction untouched where it is 0)."""
@@ -338,7 +339,7 @@ def _trial_direction(terms1: np.ndarray, direction: np.ndarray) -> float:
     return g
 
 
-@njit(cache=True)
+@internal
 def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
                           info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray,
                           terms1: np.ndarray) -> None:
@@ -383,7 +384,7 @@ def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
                     info1, ydot, y1, terms1)
 
 
-@njit(cache=True)
+@internal
 def euler_point(m: Material, y: np.ndarray, sigma: np.ndarray, D: np.ndarray, dt: float,
                 info1: np.ndarray, ydot: np.ndarray, y1: np.ndarray, s1: np.ndarray,
                 terms1: np.ndarray, diss: np.ndarray) -> tuple[float, bool]:
@@ -414,7 +415,7 @@ def euler_point(m: Material, y: np.ndarray, sigma: np.ndarray, D: np.ndarray, dt
     return dt * work, implicit
 
 
-@njit(cache=True)
+@internal
 def substeps_needed(m: Material, terms: np.ndarray, dt: float) -> int:
     """Forward-Euler substeps of dt [s] that keep the explicit stiffness rate (the state's,
     without the plastic flow, which :func:`euler_point` integrates implicitly where it is stiff)
@@ -431,7 +432,7 @@ def fail(pts: Points, code: int, point: int, time: float) -> None:
     pts.err[2] = time
 
 
-@njit(cache=True)
+@internal
 def begin_update(m: Material, pts: Points, dt: float, time: float) -> int:
     """Count a full update by dt [s] and return the substeps k it takes: the most any point
     needs (``substeps_needed``; the points that need one take one step, the others k); 0, with
@@ -452,7 +453,7 @@ def begin_update(m: Material, pts: Points, dt: float, time: float) -> int:
     return k
 
 
-@njit(cache=True)
+@internal
 def commit_update(pts: Points, y1: np.ndarray, s1: np.ndarray, D1: np.ndarray,
                   info1: np.ndarray, terms1: np.ndarray, time: float) -> bool:
     """Take the full update's end states y1 (n, STATE_SIZE), stresses s1 (n, 6), strain rates
@@ -474,7 +475,7 @@ def commit_update(pts: Points, y1: np.ndarray, s1: np.ndarray, D1: np.ndarray,
 
 
 # -- updates of all points -------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def start_points(m: Material, pts: Points) -> None:
     """State terms, stress, strain and rates info (at pts.D) of the initial states."""
     for i in range(pts.y.shape[0]):
@@ -528,7 +529,7 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
     commit_update(pts, y1, s1, D, info1, terms1, time)
 
 
-@njit(cache=True)
+@internal
 def open_macro(m: Material, pts: Points, dt: float, every: int) -> bool:
     """Open a macro step of up to ``every`` steps of dt [s] from the current state, unless the
     fastest material rate allows only one (stiffness_rate * k dt <= STIFFNESS_LIMIT); True if
@@ -574,7 +575,7 @@ def open_macro(m: Material, pts: Points, dt: float, every: int) -> bool:
     return True
 
 
-@njit(cache=True)
+@internal
 def _close_macro(m: Material, pts: Points, time: float) -> None:
     """Update the material over the macro step: one forward-Euler step from its start state with
     the mean strain rate of its steps (the sum of their steps with the state frozen, the state
@@ -616,7 +617,7 @@ def _close_macro(m: Material, pts: Points, time: float) -> None:
     pts.count[MACRO_OPEN] = 0
 
 
-@njit(cache=True)
+@internal
 def predict_points(m: Material, pts: Points, D: np.ndarray, dt: float, time: float,
                    work: np.ndarray, diss: np.ndarray) -> None:
     """One step of dt [s] of the open macro step at the strain rates D (n, 6) [1/s]: stress and

@@ -15,10 +15,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pbxmat.kernel_cache import internal
 from pbxmat.material.tensors import double_dot
 
 
-@njit(cache=True)
+@internal
 def crack_compliance(c: float, a_cr: float) -> float:
     """x = (c/a_cr)^3 [-], the crack compliance factor (scalars or arrays)."""
     return (c / a_cr) ** 3
@@ -31,7 +32,7 @@ def damage(c: float, a_cr: float) -> float:
     return x / (1.0 + x)
 
 
-@njit(cache=True)
+@internal
 def deviatoric_stress_rate(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot: float,
                            G_n: np.ndarray, r_n: np.ndarray, a_cr: float,
                            s_dot: np.ndarray, growth: np.ndarray) -> float:
@@ -95,7 +96,7 @@ def crack_dissipation(s: np.ndarray, c: float, c_dot: float, G: float, a_cr: flo
     return 3.0 * c**2 * c_dot * double_dot(s, s) / (4.0 * G * a_cr**3)
 
 
-@njit(cache=True)
+@internal
 def crack_strain_power(s: np.ndarray, s_dot: np.ndarray, c: float, c_dot: float, G: float,
                        a_cr: float) -> float:
     """s : d/dt[(c/a_cr)^3 s / (2G)] [W/m^3]: the crack work rate (reversible part included).

@@ -35,7 +35,7 @@ import sksundae as sun
 from numba import njit
 
 from pbxmat.errors import InputError, SolverError
-from pbxmat.kernel_cache import cvode_state, specialised
+from pbxmat.kernel_cache import cvode_state, internal, specialised
 from pbxmat.kernel_status import OK
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
 from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_SIZE
@@ -78,7 +78,7 @@ class MechanicsSolution:
     y_steps: np.ndarray | None = None
 
 
-@njit(cache=True)
+@internal
 def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction: np.ndarray,
                       a_cr: float, g_out: np.ndarray, g_dot_out: np.ndarray) -> None:
     """The imposed values and rates (6,) of one point: traction rows scaled by its intact share

@@ -26,9 +26,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from pbxmat.dropweight.friction import implicit_friction, shear_cap
+from pbxmat.kernel_cache import internal
 
 #: z-partner kinds of a tablet face node: none, a steel pillar node, the hammer group, the base
 NO_PARTNER, PILLAR, HAMMER, BASE = 0, 1, 2, 3
@@ -101,7 +101,7 @@ class Friction(NamedTuple):
 
 
 # -- positions: close new contacts and remove the drift of those in force ------------------------
-@njit(cache=True)
+@internal
 def _hammer_position(c: Contacts, m: np.ndarray, M: float, u: np.ndarray, v: np.ndarray,
                      ham: np.ndarray, dt: float) -> None:
     """The hammer group's common axial position: the mass-weighted mean of the hammer's and
@@ -136,7 +136,7 @@ def _hammer_position(c: Contacts, m: np.ndarray, M: float, u: np.ndarray, v: np.
     ham[0] = target
 
 
-@njit(cache=True)
+@internal
 def wall_segment(c: Contacts, X: np.ndarray, u: np.ndarray, w: int) -> tuple[int, int, float]:
     """The sleeve-face segment (k, k + 1) under tablet side node w and the weight xi of k + 1,
     from the current depths (the search starts at the last segment)."""
@@ -162,7 +162,7 @@ def wall_segment(c: Contacts, X: np.ndarray, u: np.ndarray, w: int) -> tuple[int
     return face[k], face[k + 1], xi
 
 
-@njit(cache=True)
+@internal
 def _wall_gap(c: Contacts, X: np.ndarray, m: np.ndarray, u: np.ndarray,
               w: int) -> tuple[float, float, int, int, float]:
     """(penetration r_s - r_wall [m], the constraint's inverse mass [1/kg], the segment's
@@ -177,7 +177,7 @@ def _wall_gap(c: Contacts, X: np.ndarray, m: np.ndarray, u: np.ndarray,
     return rs - rw, inv, k1, k2, xi
 
 
-@njit(cache=True)
+@internal
 def _wall_impulse(c: Contacts, m: np.ndarray, x: np.ndarray, w: int, k1: int, k2: int,
                   xi: float, J: float) -> None:
     """Apply a radial impulse J (in the units of x times mass) pushing side node w inward and
@@ -189,7 +189,7 @@ def _wall_impulse(c: Contacts, m: np.ndarray, x: np.ndarray, w: int, k1: int, k2
         x[k2, 0] += xi * J / m[k2]
 
 
-@njit(cache=True)
+@internal
 def project_positions(c: Contacts, X: np.ndarray, m: np.ndarray, M: float, u: np.ndarray,
                       v: np.ndarray, ham: np.ndarray, dt: float) -> None:
     """Close the trial positions u (n, 2) onto every contact in force or penetrated (module
@@ -230,7 +230,7 @@ def project_positions(c: Contacts, X: np.ndarray, m: np.ndarray, M: float, u: np
 
 
 # -- accelerations: the contact forces that keep the contacts in force -------------------------
-@njit(cache=True)
+@internal
 def constrain_accelerations(c: Contacts, m: np.ndarray, M: float, f: np.ndarray,
                             a: np.ndarray, ham: np.ndarray, time: float) -> None:
     """Accelerations a (n, 2) from the forces f with the contacts in force, their normal forces
@@ -297,7 +297,7 @@ def constrain_accelerations(c: Contacts, m: np.ndarray, M: float, f: np.ndarray,
     _wall_forces(c, m, a)
 
 
-@njit(cache=True)
+@internal
 def _face_normal_forces(c: Contacts, m: np.ndarray, f: np.ndarray) -> None:
     """lam_face: the normal force on each tablet face node from whichever contact holds it."""
     for p in range(c.face_tab.size):
@@ -314,7 +314,7 @@ def _face_normal_forces(c: Contacts, m: np.ndarray, f: np.ndarray) -> None:
             c.lam_face[p] = c.lam_base[c.face_base[p]]
 
 
-@njit(cache=True)
+@internal
 def _wall_forces(c: Contacts, m: np.ndarray, a: np.ndarray) -> None:
     """Projected Gauss-Seidel for the side nodes' radial contact forces lam_wall >= 0 (warm
     started): relative radial acceleration zero where in force; released where zero."""
@@ -362,7 +362,7 @@ def _wall_forces(c: Contacts, m: np.ndarray, a: np.ndarray) -> None:
             c.wall_active[w] = False
 
 
-@njit(cache=True)
+@internal
 def project_wall_velocities(c: Contacts, m: np.ndarray, v: np.ndarray) -> None:
     """Make the relative radial velocity of every side node in force zero (Gauss-Seidel)."""
     rigid = c.sleeve_face.size == 0
@@ -388,7 +388,7 @@ def project_wall_velocities(c: Contacts, m: np.ndarray, v: np.ndarray) -> None:
 
 
 # -- friction ------------------------------------------------------------------------------------
-@njit(cache=True)
+@internal
 def _cap(info: np.ndarray, els: np.ndarray, fr: Friction, i_ym: int, i_p: int) -> float:
     """Mean friction cap m_f (Y_M + alpha_p <p>) / sqrt(3) [Pa] of the listed tablet elements."""
     total = 0.0
@@ -400,12 +400,12 @@ def _cap(info: np.ndarray, els: np.ndarray, fr: Friction, i_ym: int, i_p: int) -
     return total / count
 
 
-@njit(cache=True)
+@internal
 def _kinetic(m: np.ndarray, v: np.ndarray, n: int, d: int) -> float:
     return 0.5 * m[n] * v[n, d] * v[n, d]
 
 
-@njit(cache=True)
+@internal
 def face_friction(c: Contacts, fr: Friction, m: np.ndarray, X: np.ndarray, v: np.ndarray,
                   info: np.ndarray, i_ym: int, i_p: int, dt: float) -> tuple[float, bool]:
     """Face friction over dt on the tablet's face nodes against the pillar (or a rigid) face:
@@ -436,7 +436,7 @@ def face_friction(c: Contacts, fr: Friction, m: np.ndarray, X: np.ndarray, v: np
     return lost, True
 
 
-@njit(cache=True)
+@internal
 def _z_group(c: Contacts, m: np.ndarray, M: float, w: int) -> tuple[int, int, float]:
     """The axial group of side node w: (kind, index, its mass [kg], inf on the base)."""
     s = c.wall_nodes[w]
@@ -459,7 +459,7 @@ def _z_group(c: Contacts, m: np.ndarray, M: float, w: int) -> tuple[int, int, fl
     return NO_PARTNER, -1, m[s]
 
 
-@njit(cache=True)
+@internal
 def wall_friction(c: Contacts, fr: Friction, m: np.ndarray, M: float, v: np.ndarray,
                   ham: np.ndarray, info: np.ndarray, i_ym: int, i_p: int,
                   dt: float) -> tuple[float, bool]:

@@ -26,6 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
+from pbxmat.kernel_cache import internal
+
 #: the one-point derivative signs of the four nodes and the hourglass vector
 SIGN_R = np.array([-1.0, 1.0, 1.0, -1.0])
 SIGN_Z = np.array([-1.0, -1.0, 1.0, 1.0])
@@ -62,7 +64,7 @@ def step_limit_factor(dr: np.ndarray, dz: np.ndarray, rc: np.ndarray) -> np.ndar
     return 1.0 / np.sqrt(1.0 / dr**2 + 1.0 / dz**2 + 1.0 / (2.0 * rc) ** 2)
 
 
-@njit(cache=True, inline="always")
+@internal(inline=True)
 def element_rate(conn: np.ndarray, e: int, dr: float, dz: float, rc: float, x: np.ndarray,
                  out: np.ndarray) -> None:
     """The one-point strain (rate) of element e from nodal displacements (velocities) x
@@ -89,7 +91,7 @@ def element_rate(conn: np.ndarray, e: int, dr: float, dz: float, rc: float, x: n
     out[5] = 0.0
 
 
-@njit(cache=True, inline="always")
+@internal(inline=True)
 def hourglass_rate(conn: np.ndarray, e: int, x: np.ndarray) -> tuple[float, float]:
     """The hourglass coordinates q = h . x / 4 (r, z) of element e."""
     qr = 0.0
@@ -101,7 +103,7 @@ def hourglass_rate(conn: np.ndarray, e: int, x: np.ndarray) -> tuple[float, floa
     return qr, qz
 
 
-@njit(cache=True, inline="always")
+@internal(inline=True)
 def add_element_force(conn: np.ndarray, e: int, dr: float, dz: float, rc: float, vol: float,
                       sigma: np.ndarray, Qr: float, Qz: float, f: np.ndarray) -> None:
     """f -= V B^T sigma + the hourglass forces (Q_r, Q_z) h / 4 of element e [N]."""

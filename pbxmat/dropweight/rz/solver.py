@@ -33,6 +33,7 @@ from pbxmat.dropweight.rz.element import (
     hourglass_rate,
     steel_forces,
 )
+from pbxmat.kernel_cache import internal
 from pbxmat.kernel_status import FRICTION_FAILED, NODES_NON_FINITE, SAMPLES_FULL
 from pbxmat.material.state import (
     I_A,
@@ -144,7 +145,7 @@ def new_state(n_nodes: int, n_tab: int, n_wall: int, n_face: int, samples: int) 
         s_hammer=np.zeros((samples, 3)), s_energy=np.zeros((samples, N_ENERGY)))
 
 
-@njit(cache=True)
+@internal
 def _tablet_limit(cs: Setup, t: Points) -> float:
     """min over the tablet elements of step-limit factor / wave speed [s]."""
     best = np.inf
@@ -153,7 +154,7 @@ def _tablet_limit(cs: Setup, t: Points) -> float:
     return best
 
 
-@njit(cache=True)
+@internal
 def _forces(cs: Setup, t: Points, st: State) -> None:
     """Element forces f from the displacements (steel) and the tablet's stresses and hourglass
     forces; the steel strain energy per body into st.energy."""
@@ -166,7 +167,7 @@ def _forces(cs: Setup, t: Points, st: State) -> None:
                           t.sigma[e], st.Q[e, 0], st.Q[e, 1], st.f)
 
 
-@njit(cache=True)
+@internal
 def _accelerations(cs: Setup, c: Contacts, st: State, time: float) -> None:
     for n in range(cs.m.size):
         st.a[n, 0] = 0.0 if cs.axis[n] else st.f[n, 0] / cs.m[n]
