@@ -77,3 +77,42 @@ def test_a_single_point_failure_is_raised_as_it_is(params, paths, monkeypatch):
     monkeypatch.setattr(driver, "integrate", _failing_when(lambda names: True))
     with pytest.raises(SolverError, match="convergence tests failed"):
         driver.run_points(params, {"A": paths["A"]}, n_out=41)
+
+
+def test_a_collapsed_step_stops_with_a_solver_error_instead_of_spinning(params, paths):
+    """CVODE's one-step loop has no step limit: right-hand sides asked again and again without
+    the time advancing by STALL_TIME_S stop the run with a SolverError naming the time; a time
+    that advances (or a fresh start's few tiny steps) does not."""
+    from pbxmat.material.model import MaterialModel
+    from pbxmat.point.integrators import STALL_CALLS, STALL_TIME_S, _BatchRHS
+
+    model = MaterialModel(params)
+    rhs = _BatchRHS(model, list(paths.values()), np.zeros(2, dtype=bool), 1e-6,
+                    typical=model.absolute_tolerance(scale=1e6), f_c_slack=1e-10,
+                    names=list(paths))
+    y = model.initial_state(2).ravel()
+    yp = np.empty_like(y)
+    for k in range(3 * STALL_CALLS):  # advancing by 2 STALL_TIME_S each call
+        rhs(1e-7 + 2.0 * k * STALL_TIME_S, y, yp)
+    t = 1e-6
+    for _ in range(STALL_CALLS + 1):  # stuck at t, as a step of t + h == t is
+        rhs(t, y, yp)
+    with pytest.raises(SolverError, match="step size has collapsed") as err:
+        rhs(t, y, yp)
+    assert err.value.time_s == t and "A, B" in str(err.value)
+
+
+def test_a_scattered_campaign_tablet_whose_joint_step_collapsed_is_evaluated():
+    """A shot of a Bruceton campaign on the v4 default (row 18 of the seed-1 scatter sample,
+    h = 2.09 m, 6.40 m/s) had the joint point integration stall at 16.53 us, t + h == t for
+    140 000 right-hand sides; now that stall fails over to the points one by one."""
+    import math
+
+    from criteria.campaign.run import ShotEvaluator, ShotInput, sample_rows
+    from criteria.campaign.scatter import load_scatter
+
+    params = load_parameters()
+    rows = sample_rows(load_scatter(None, params), 1, 30, 1)[0]
+    evaluation = ShotEvaluator(params)(ShotInput(math.log10(2.09), rows[18]))
+    assert evaluation.velocity_m_s == pytest.approx(math.sqrt(2.0 * 9.80665 * 2.09))
+    assert not evaluation.ignited
