@@ -5,8 +5,9 @@ What is measured: the wall time of each command as a user runs it (interpreter s
 the work, the outputs) and what it found, new and baseline alternately, ``--repeat`` times each
 (median):
 
-- ``pbxmat campaign --design bruceton --shots 30 --start 0.87 --step 0.2 --seed 1`` (the
-  README's example: one replicate on the default 2 workers), with its H50 and shot count;
+- ``pbxmat campaign --design bruceton --shots 30 --start 2.09 --step 0.01 --seed 1`` (the
+  README's example on the v4 default: one replicate on the default 2 workers), with its H50
+  and shot count;
 - ``pbxmat sensitivity --ranges data/sensitivity/calibrated_top4.toml --method sobol --n N
   --no-second-order --quantity critical-velocity --low 1 --high 12 --tol 0.1 --seed 1`` with
   ``--n`` = ``--sobol-n`` (default 4: 4 x 6 = 24 searches, against the docs' 64: 384), with its
@@ -48,8 +49,8 @@ from environments import (
     write_csv,
 )
 
-CAMPAIGN = ["campaign", "--design", "bruceton", "--shots", "30", "--start", "0.87", "--step",
-            "0.2", "--seed", "1"]
+CAMPAIGN = ["campaign", "--design", "bruceton", "--shots", "30", "--start", "2.09", "--step",
+            "0.01", "--seed", "1"]
 TOP4 = HERE.parent / "data" / "sensitivity" / "calibrated_top4.toml"
 CAMPAIGN_BUDGET_S = 30.0  # the 30-shot Bruceton campaign on 2 cores [s]
 
