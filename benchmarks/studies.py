@@ -5,8 +5,9 @@ What is measured: the wall time of each command as a user runs it (interpreter s
 the work, the outputs) and what it found, new and baseline alternately, ``--repeat`` times each
 (median):
 
-- ``pbxmat campaign --design bruceton --shots 30 --start 0.87 --step 0.2 --seed 1`` (the
-  README's example: one replicate on the default 2 workers), with its H50 and shot count;
+- ``pbxmat campaign --design bruceton --shots 30 --start 2.09 --step 0.01 --seed 1`` (the
+  README's example on the v4 default: one replicate on the default 2 workers), with its H50
+  and shot count;
 - ``pbxmat sensitivity --ranges data/sensitivity/calibrated_top4.toml --method sobol --n N
   --no-second-order --quantity critical-velocity --low 1 --high 12 --tol 0.1 --seed 1`` with
   ``--n`` = ``--sobol-n`` (default 4: 4 x 6 = 24 searches, against the docs' 64: 384), with its
@@ -15,12 +16,15 @@ the work, the outputs) and what it found, new and baseline alternately, ``--repe
 
 Both environments use their usual kernel caches (run a command once in each before, or expect
 the first repetition to include a compile).  Each runs on its own parameters (``--baseline-root``
-passes the baseline checkout's own data/pbx_hmx95.toml).
+passes the baseline checkout's own data/pbx_hmx95.toml); ``--params FILE`` gives the new code
+another file.  The shipped set of 1b2f049 is this checkout's data/pbx_hmx95_v3.toml (the same
+values, with the v4 sliding off), so ``--params data/pbx_hmx95_v3.toml`` compares the code on the
+same material; without it the new code runs the v4 default, whose searches and shots differ.
 
 Usage::
 
     python benchmarks/studies.py --baseline-root /tmp/pbxmat-base-1b2f049 [--repeat 3]
-        [--sobol-n 4] [--skip-campaign] [--skip-sobol] [--csv PATH]
+        [--sobol-n 4] [--skip-campaign] [--skip-sobol] [--params FILE] [--csv PATH]
 """
 
 from __future__ import annotations
@@ -45,8 +49,8 @@ from environments import (
     write_csv,
 )
 
-CAMPAIGN = ["campaign", "--design", "bruceton", "--shots", "30", "--start", "0.87", "--step",
-            "0.2", "--seed", "1"]
+CAMPAIGN = ["campaign", "--design", "bruceton", "--shots", "30", "--start", "2.09", "--step",
+            "0.01", "--seed", "1"]
 TOP4 = HERE.parent / "data" / "sensitivity" / "calibrated_top4.toml"
 CAMPAIGN_BUDGET_S = 30.0  # the 30-shot Bruceton campaign on 2 cores [s]
 
@@ -93,10 +97,12 @@ def main() -> None:
     parser.add_argument("--skip-campaign", action="store_true")
     parser.add_argument("--skip-sobol", action="store_true")
     parser.add_argument("--skip-baseline", action="store_true", help="time the new code only")
+    parser.add_argument("--params", default=None, metavar="FILE",
+                        help="parameter file of the new code's runs [default: its shipped set]")
     add_baseline_option(parser)
     parser.add_argument("--csv", default=None, metavar="PATH", help="write the tables as CSV")
     args = parser.parse_args()
-    new = current_environment()
+    new = current_environment().with_params(args.params)
     base = (None if args.skip_baseline
             else baseline_environment(args.baseline_python, args.baseline_root))
     envs = [new] if base is None else [new, base]
