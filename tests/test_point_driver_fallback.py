@@ -80,11 +80,11 @@ def test_a_single_point_failure_is_raised_as_it_is(params, paths, monkeypatch):
 
 
 def test_a_collapsed_step_stops_with_a_solver_error_instead_of_spinning(params, paths):
-    """CVODE's one-step loop has no step limit: right-hand sides asked again and again without
-    the time advancing by STALL_TIME_S stop the run with a SolverError naming the time; a time
-    that advances (or a fresh start's few tiny steps) does not."""
+    """CVODE's one-step loop has no step limit: more than STALL_CALLS right-hand sides in a row
+    at exactly one time (t + h == t) stop the run with a SolverError naming the time; a time
+    that moves, however little, does not."""
     from pbxmat.material.model import MaterialModel
-    from pbxmat.point.integrators import STALL_CALLS, STALL_TIME_S, _BatchRHS
+    from pbxmat.point.integrators import STALL_CALLS, _BatchRHS
 
     model = MaterialModel(params)
     rhs = _BatchRHS(model, list(paths.values()), np.zeros(2, dtype=bool), 1e-6,
@@ -92,9 +92,9 @@ def test_a_collapsed_step_stops_with_a_solver_error_instead_of_spinning(params, 
                     names=list(paths))
     y = model.initial_state(2).ravel()
     yp = np.empty_like(y)
-    for k in range(3 * STALL_CALLS):  # advancing by 2 STALL_TIME_S each call
-        rhs(1e-7 + 2.0 * k * STALL_TIME_S, y, yp)
     t = 1e-6
+    for k in range(3 * STALL_CALLS):  # a crawl: steps of one ulp, back and forth
+        rhs(np.nextafter(t, 1.0) if k % 2 else t, y, yp)
     for _ in range(STALL_CALLS + 1):  # stuck at t, as a step of t + h == t is
         rhs(t, y, yp)
     with pytest.raises(SolverError, match="step size has collapsed") as err:

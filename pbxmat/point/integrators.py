@@ -218,9 +218,8 @@ class _BatchRHS:
         self.stop: float | None = None
         self.nfev = 0
         self.njev = 0
-        #: the latest time a right-hand side was asked at [s], and the calls since the time
-        #: last advanced by STALL_TIME_S
-        self.latest = -np.inf
+        #: the time of the last right-hand side [s], and the calls in a row at that time
+        self.last_t = -np.inf
         self.stalled = 0
         #: (size,) the state's scale for the Jacobian increments (atol / rtol)
         self.typical = typical
@@ -262,13 +261,13 @@ class _BatchRHS:
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
         self.nfev += 1
-        if t > self.latest + STALL_TIME_S:
-            self.latest, self.stalled = t, 0
+        if t != self.last_t:
+            self.last_t, self.stalled = t, 0
         else:
             self.stalled += 1
             if self.stalled > STALL_CALLS:
-                raise SolverError(f"CVODE's step size has collapsed: {STALL_CALLS} right-hand "
-                                  f"sides without the time advancing by {STALL_TIME_S:g} s",
+                raise SolverError(f"CVODE's step size has collapsed (t + h == t): {STALL_CALLS} "
+                                  "right-hand sides in a row at this time",
                                   time_s=t, point=", ".join(self.names))
         row, status, comp, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
                                                         *self._rate_args)
@@ -294,12 +293,10 @@ def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str
 
 
 #: CVODE's one-step loop (``solve`` over two times) has no step limit: a step size that has
-#: collapsed (t + h == t, e.g. a rate that switches at a state the error test cannot step past)
-#: would spin for ever.  A run whose time advances by less than ``STALL_TIME_S`` over
-#: ``STALL_CALLS`` right-hand sides in a row stops with a SolverError instead (the fastest
-#: model time scale, the 0.1 us lags, is 1e8 times STALL_TIME_S; a normal run's longest such
-#: stretch is a fresh start's few first steps)
-STALL_TIME_S = 1e-15
+#: collapsed (t + h == t) would spin for ever, every right-hand side at the same time.  More
+#: than ``STALL_CALLS`` right-hand sides in a row at exactly one time stop the run with a
+#: SolverError instead (a Newton iteration asks a few at one time: at most 5 in a row in a run
+#: that crawls through 21 000 right-hand sides of steps below 1e-15 s and recovers)
 STALL_CALLS = 2000
 
 
