@@ -37,7 +37,7 @@ def dump(path: str, params_file: str | None, velocities: list[float], cells: int
         run = evaluator.run(v)
         out[v] = {"summary": run.summary,
                   "history": {n: r.history for n, r in run.points.items()},
-                  "column": dict(run.column.cells)}
+                  "column": dict(getattr(run.result, "cells", {}))}
         print(f"{v:g} m/s done", file=sys.stderr, flush=True)
     with open(path, "wb") as stream:
         pickle.dump(out, stream)

@@ -220,3 +220,34 @@ def test_a_root_followed_by_a_second_one_near_it_does_not_stop_cvode():
     # (620.25, 620.31, 620.30, 620.32 K at 1e-5 ... 1e-8)
     assert res.T_peak == pytest.approx(fine.T_peak, rel=2e-4)
     assert res.T_peak > props.T_m  # the face melted through and heated on
+
+
+def test_temperature_below_the_melting_range_is_the_full_formula_bit_for_bit():
+    """temperature_of returns u without the logarithms far below T_m; there the full formula
+    rounds to u as well, bit for bit (widths up to 10 K, u from 1 K to 2000 K, z from -1e6 to
+    just below the cut), and near the cut and above it the formula is evaluated."""
+    import math
+
+    from numba import njit
+
+    from pbxmat.hotspot.kinetics import COLD_Z, _logaddexp0, temperature_of
+
+    @njit
+    def full(u, T_m, latent_K, width):
+        z = (u - T_m) / width
+        return u - width * (_logaddexp0(z) - _logaddexp0(z - latent_K / width))
+
+    rng = np.random.default_rng(7)
+    for width in (1e-3, 0.05, 0.5, 2.0, 10.0):
+        for latent_K in (0.0, 105.0, 1e4):
+            T_m = 520.0
+            z = np.concatenate([-np.logspace(6, math.log10(-COLD_Z), 400),
+                                COLD_Z - rng.uniform(0.0, 1.0, 400) * 1e-3 * np.arange(400),
+                                COLD_Z + np.linspace(0.0, 60.0, 100)])
+            u = T_m + z * width
+            u = u[(u >= 1.0) & (u <= 2000.0)]
+            got = temperature_of(u, T_m, latent_K, width)
+            ref = np.array([full(x, T_m, latent_K, width) for x in u])
+            assert np.array_equal(got, ref), (width, latent_K)
+            cold = (u - T_m) / width < COLD_Z
+            assert np.array_equal(got[cold], u[cold])

@@ -78,3 +78,19 @@ def test_void_rhs_call_ceiling(props):
     t, f, fdot, Y = collapse(props)
     res = solve_void_hotspot(props, t, f, fdot, Y, np.zeros_like(t))
     assert res.nfev < 400 and res.njev < 15
+
+
+def test_inner_radius_cubed_is_the_source_power_s(props):
+    """The vectorised inner radius cubed equals, bit for bit, the one the compiled source
+    returns at each time: inside the grid, on its points, before and after it, and where the
+    porosity sits at its floor."""
+    t, f, fdot, Y = collapse(props, n=41)
+    f_min = 1e-3 * props.f0
+    forcing = PiecewiseForcing(t, {"f": f, "fd": fdot, "Y": Y, "tb": np.zeros_like(t)},
+                               signed=("fd", "tb"))
+    mesh = void_mesh(props, props.f0)
+    system = HeatSystem(props, mesh, void_source(props, mesh, forcing, f_min))
+    times = np.concatenate([[-1e-6, 0.0], np.linspace(0.0, t[-1], 397)[1:-1], t[1:], [1.0]])
+    expected = np.array([system.power(float(s))[1] for s in times])
+    assert np.array_equal(system.inner_radius_cubed(times), expected)
+    assert expected[-1] == pytest.approx(f_min * mesh.faces[-1] / (1.0 - f_min), rel=1e-12)

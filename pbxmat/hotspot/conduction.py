@@ -252,8 +252,9 @@ def heat_rhs(time: float, state: np.ndarray, out: np.ndarray, hk: HeatKernel,
     else:
         rf = np.empty(n + 1)
         face_radii(hk, r_in3, rf)
+        r_b = np.cbrt(hk.nodes[0] + r_in3)
         for i in range(n - 1):
-            r_a = np.cbrt(hk.nodes[i] + r_in3)
+            r_a = r_b  # node i's radius, the last pair's outer one
             r_b = np.cbrt(hk.nodes[i + 1] + r_in3)
             g[i] = 4.0 * math.pi * hk.k * rf[i + 1] ** 2 / (r_b - r_a)
     total = 0.0
@@ -357,6 +358,24 @@ class HeatSystem:
         power = np.empty(self.n)
         r_in3 = source_power(self.source, self.kernel, t, power)
         return power, r_in3
+
+    def inner_radius_cubed(self, times: np.ndarray) -> np.ndarray:
+        """The inner radius cubed [m^3] at each of ``times`` (n,) [s], as :meth:`power` returns
+        it (the same operations as ``source_power`` and ``forcing_at``, on arrays)."""
+        src = self.source
+        times = np.asarray(times, dtype=float)
+        if src.kind == NO_SOURCE:
+            return np.full(times.shape, src.r_in3)
+        if src.kind == SURFACE:
+            return np.zeros(times.shape)
+        t = src.t
+        i = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 2)
+        tau = times - t[i]
+        f_c = src.values[i, 0] + tau * (src.slopes[i, 0] + tau * src.curvatures[i, 0])
+        f_c = np.where(times <= t[0], src.values[0, 0],
+                       np.where(times >= t[-1], src.values[-1, 0], f_c))
+        fc = np.maximum(f_c, src.f_min)
+        return fc * src.x_b / (1.0 - fc)
 
     def conductance(self, r_in3: float) -> np.ndarray:
         """Node-to-node conductances at the current geometry."""

@@ -27,6 +27,8 @@ from pbxmat.material.thermal import arrhenius_rate
 
 MELT_WIDTH_K = 0.5
 """Default smoothing width w of the enthalpy-temperature relation [K] (numerical setting)."""
+#: z = (u - T_m) / w below which :func:`temperature_of` is u exactly (e^COLD_Z = 4.25e-18)
+COLD_Z = -40.0
 
 
 @vectorize(cache=True)
@@ -44,8 +46,16 @@ def _ramp(z: np.ndarray, width: float) -> np.ndarray:
 def temperature_of(u: float, T_m: float, latent_K: float, width: float) -> float:
     """T(u) = u - s(u - T_m) + s(u - T_m - latent_K) [K] (the module docstring), with the
     melting temperature T_m [K], the latent heat as a temperature latent_K = L_f / c_v [K] and
-    the smoothing width [K]."""
+    the smoothing width [K].
+
+    Far below the melting range (z = (u - T_m) / w < COLD_Z) the result is u to the last bit,
+    returned without the logarithms: the subtracted w (s(z) - s(z - L/w)) lies in
+    [0, w e^z (1 + 4 2^-52)] for latent_K >= 0, below w 4.3e-18, and u - delta rounds to u
+    when delta is under half the spacing of the doubles below u, at least u 2^-54 = 5.5e-17 u
+    (so for w < 12 u)."""
     z = (u - T_m) / width
+    if z < COLD_Z and latent_K >= 0.0 and width < 12.0 * u:
+        return u
     return u - width * (_logaddexp0(z) - _logaddexp0(z - latent_K / width))
 
 

@@ -128,10 +128,7 @@ state0, t_out
                         melt_width=melt_width_K)
     events = standard_events(props, stop_at_runaway=stop_at_runaway)
 
-    def r_in3_of(times: np.ndarray) -> np.ndarray:
-        return np.array([system.power(float(s))[1] for s in times])
-
     return run_system("void", props, system, restart_state(system, state0),
-                      forcing.t if t_out is None else t_out, r_in3_of, events=events,
-                      integrator=integrator, rtol=rtol, atol_T=atol_T, atol_y=atol_y,
+                      forcing.t if t_out is None else t_out, system.inner_radius_cubed,
+                      events=events, integrator=integrator, rtol=rtol, atol_T=atol_T, atol_y=atol_y,
                       max_num_steps=max_num_steps, explicit_dt=explicit_dt)
