@@ -27,15 +27,16 @@ baseline ... so that the drift of a shared machine hits both alike; the tables g
 of ``--repeat`` repetitions.  The timing workers use each environment's usual cache.
 
 Each environment runs on its own shipped parameters (``--params FILE`` gives the new code
-another file, e.g. data/pbx_hmx95_literature.toml, the set before the calibration of issue 13);
-the outcome of each environment's evaluation is printed beside the table, since a parameter set
+another file, e.g. data/pbx_hmx95_v3.toml, ``--baseline-params FILE`` the baseline); the
+outcome of each environment's evaluation is printed beside the table, since a parameter set
 that ignites at the velocity costs differently from one that does not.
 
 Usage::
 
     python benchmarks/dropweight.py [--repeat 3] [--velocity 4.5] [--duration 300e-6]
         [--cells 20,40,80,160] [--baseline-cells 20,40,80] [--baseline-python PATH]
-        [--skip-baseline] [--skip-compile] [--params FILE] [--csv PATH]
+        [--skip-baseline] [--skip-compile] [--params FILE] [--baseline-params FILE]
+        [--csv PATH]
 
 Quick check of the script itself (numbers not meaningful)::
 
@@ -104,6 +105,10 @@ def breakdown_table(samples: dict[str, dict[int, list[dict]]],
         n = part_median(new.get(REFERENCE_CELLS), part)
         b = part_median(base.get(REFERENCE_CELLS), part)
         rows.append((label, n, b, ratio(b, n)))
+    for part, label in PARTS[:-2]:
+        n = part_median(new.get(REFERENCE_CELLS), f"cpu_{part}")
+        b = part_median(base.get(REFERENCE_CELLS), f"cpu_{part}")
+        rows.append((f"{label}, CPU time", n, b, ratio(b, n)))
     n, b = new[0][0]["total"], base[0][0]["total"] if base else math.nan
     rows.append(("first call in the process (excluded)", n, b, ratio(b, n)))
     n, b = imports["new"], imports.get("baseline", math.nan)
@@ -208,8 +213,9 @@ def main() -> None:
                         help="no cold-cache measurement (the new workers then use the usual "
                              "cache)")
     parser.add_argument("--params", default=None, metavar="FILE",
-                        help="parameter file of the new code (default: its shipped one; the "
-                             "baseline always runs on its own shipped parameters)")
+                        help="parameter file of the new code (default: its shipped one)")
+    parser.add_argument("--baseline-params", default=None, metavar="FILE",
+                        help="parameter file of the baseline (default: its shipped one)")
     parser.add_argument("--csv", default=None, metavar="PATH", help="write the tables as CSV")
     args = parser.parse_args()
     if args.repeat < 1:
@@ -218,6 +224,8 @@ def main() -> None:
     new = current_environment().with_params(args.params)
     base = (None if args.skip_baseline
             else baseline_environment(args.baseline_python, args.baseline_root))
+    if base is not None:
+        base = base.with_params(args.baseline_params)
     print(new.source())
     if base is not None:
         print(base.source())

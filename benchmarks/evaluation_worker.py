@@ -16,7 +16,7 @@ module-level functions the evaluation calls:
 - ``verdict``: ``criteria.dropweight.evaluation_of_run``;
 - ``total``: the whole call; ``rest = total - column - histories - points - verdict``;
   ``total_cpu``: the CPU time of this process over the call (``time.process_time``: what a
-  machine shared with other jobs disturbs least).
+  machine shared with other jobs disturbs least), and ``cpu_<part>`` each part's CPU time.
 
 Usage: ``python evaluation_worker.py [PARAMETER_FILE]`` (default: the environment's shipped
 parameters).  Protocol: the worker imports pbxmat, then answers one JSON line per request line
@@ -53,6 +53,7 @@ class Stopwatch:
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
+        self.cpu_seconds: dict[str, float] = {}
         self.calls: dict[str, int] = {}
         self.last: dict[str, Any] = {}
 
@@ -61,18 +62,21 @@ class Stopwatch:
         original: Callable[..., Any] = getattr(module, attribute)
 
         def timed(*args: Any, **kwargs: Any) -> Any:
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             try:
                 self.last[part] = original(*args, **kwargs)
                 return self.last[part]
             finally:
                 self.seconds[part] = self.seconds.get(part, 0.0) + time.perf_counter() - start
+                self.cpu_seconds[part] = (self.cpu_seconds.get(part, 0.0) + time.process_time()
+                                          - cpu)
                 self.calls[part] = self.calls.get(part, 0) + 1
 
         setattr(module, attribute, timed)
 
     def reset(self) -> None:
         self.seconds.clear()
+        self.cpu_seconds.clear()
         self.calls.clear()
         self.last.clear()
 
@@ -111,6 +115,11 @@ def main() -> None:
         parts["mechanics"] = parts["points"] - parts["hotspots"]
         parts["rest"] = total - sum(parts[p] for p in ("column", "histories", "points",
                                                        "verdict"))
+        cpu_parts = dict(watch.cpu_seconds)
+        cpu_parts["mechanics"] = cpu_parts["points"] - cpu_parts["hotspots"]
+        cpu_parts["rest"] = total_cpu - sum(cpu_parts[p] for p in ("column", "histories",
+                                                                   "points", "verdict"))
+        parts.update({f"cpu_{p}": v for p, v in cpu_parts.items()})
         answers.write(json.dumps({
             "total": total, "total_cpu": total_cpu, **parts,
             "column_steps": int(watch.last["column"].steps),
