@@ -250,6 +250,47 @@ def test_batched_jacobian_is_the_block_diagonal_derivative(which, params, params
     assert np.median(np.abs(J - ref)[ref != 0] / np.abs(ref[ref != 0])) < 1e-4
 
 
+@pytest.mark.parametrize("which", ["shipped", "v3"])
+def test_no_rate_reads_the_slots_the_jacobian_skips(which, params, params_v3):
+    """Every slot of UNREAD_SLOTS changes no rate of the batched right-hand side, bit for bit,
+    however far it is moved (at loaded states: plastic, porous, cracked, rubbing), so their
+    Jacobian columns are zero; the Jacobian leaves them zero and fills the others."""
+    from pbxmat.material.model import MaterialModel
+    from pbxmat.point.integrators import _UNREAD, UNREAD_SLOTS, _BatchRHS, integrate
+    from pbxmat.point.loading import ready_made
+
+    params = params_v3 if which == "v3" else params
+    model = MaterialModel(params)
+    paths = [ready_made("uniaxial-strain", 1e3, 0.03), ready_made("shear", 1e3, 0.03),
+             ready_made("triaxial", 1e3, 0.03, 50e6, params.K_bulk)]
+    t = np.linspace(0.0, 25e-6, 6)
+    sol = integrate(model, paths, t)
+    size = model.layout.size
+    rhs = _BatchRHS(model, paths, np.zeros(3, dtype=bool), 1e-6,
+                    typical=model.absolute_tolerance(scale=1e6), f_c_slack=1e-10,
+                    names=["a", "b", "c"])
+    unread = np.concatenate([np.arange(size)[model.layout[name]] for name in UNREAD_SLOTS])
+    assert np.array_equal(np.nonzero(_UNREAD)[0], np.sort(unread))
+    for k in range(1, t.size):
+        y = sol.y[:, k].ravel()
+        f0, f = np.empty_like(y), np.empty_like(y)
+        rhs(t[k], y, f0)
+        for j in unread:
+            for point in range(3):
+                for moved in (y[point * size + j] * 3.0 + 1.0, -1e3):
+                    yy = y.copy()
+                    yy[point * size + j] = moved
+                    rhs(t[k], yy, f)
+                    assert np.array_equal(f, f0), (k, model.layout.names_of_index()[j])
+    J = np.empty((y.size, y.size))
+    rhs.jacobian(t[-1], y, f0, J)
+    columns = np.tile(_UNREAD, 3)
+    assert np.all(J[:, columns] == 0.0)
+    for point in range(3):  # the coupled states' columns are filled (40 of them at these states)
+        block = J[point * size:(point + 1) * size, point * size:(point + 1) * size]
+        assert np.count_nonzero(np.any(block != 0.0, axis=0)) >= 30
+
+
 def test_crack_rate_lag_converges(params):
     # docs/model.md section 3, choice 1: the lag of the crack-speed rate is far below the loading
     # times

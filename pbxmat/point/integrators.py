@@ -38,7 +38,7 @@ from pbxmat.errors import InputError, SolverError
 from pbxmat.kernel_cache import cvode_state, specialised
 from pbxmat.kernel_status import OK
 from pbxmat.material.model import Info, MaterialConstants, MaterialModel
-from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_SIZE
+from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_LAYOUT, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
 from pbxmat.step_interpolation import between_steps
@@ -56,6 +56,14 @@ DEFAULT_DRIFT_TIME = 1e-6
 #: appendix A)
 JACOBIAN_INCREMENT = 1e-8
 METHODS = ("cvode", "explicit")
+#: the state's slots that no rate reads, integrals kept for the outputs: a perturbation of one
+#: changes no rate bit, so its Jacobian column is zero and ``batch_jacobian`` skips it (a test
+#: perturbs each and finds every rate unchanged, bit for bit)
+UNREAD_SLOTS = ("plastic_strain", "lam_a", "T_mech", "W_work", "W_ve", "W_p", "W_cr",
+                "W_cr_work", "W_fric", "face_heat")
+_UNREAD = np.zeros(STATE_SIZE, dtype=np.bool_)
+for _name in UNREAD_SLOTS:
+    _UNREAD[STATE_LAYOUT[_name]] = True
 
 
 @dataclass
@@ -155,8 +163,9 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
     increment * max(|y_j|, typical_j)) are solved from the point's current strain rate; the
     unperturbed rates come from the same start, so that the difference sees no control
-    round-off of another start.  A perturbation that would leave the model's range is taken
-    backward; the block of a state outside it is zero (its rates are not-a-number,
+    round-off of another start.  The columns of ``UNREAD_SLOTS`` are left zero without a
+    solve (their difference is exactly zero).  A perturbation that would leave the model's
+    range is taken backward; the block of a state outside it is zero (its rates are not-a-number,
     ``batch_rates``, so the Newton iteration fails there and CVODE retries with a shorter step
     and a new Jacobian; a not-a-number block would poison every retry that reuses it)."""
     imposed_values(t, left, paths, g, g_dot)
@@ -174,6 +183,8 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
             continue  # a zero block: CVODE's Newton iteration fails on the rates and retries
         yj = yi.copy()
         for j in range(-1, size):
+            if j >= 0 and _UNREAD[j]:
+                continue
             h = 0.0
             if j >= 0:
                 h = increment * max(abs(yi[j]), typical[j])
