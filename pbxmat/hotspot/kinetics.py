@@ -49,10 +49,10 @@ def temperature_of(u: float, T_m: float, latent_K: float, width: float) -> float
     the smoothing width [K].
 
     Far below the melting range (z = (u - T_m) / w < COLD_Z) the result is u to the last bit,
-    returned without the logarithms: the subtracted w (s(z) - s(z - L/w)) lies in
-    [0, w e^z (1 + 4 2^-52)] for latent_K >= 0, below w 4.3e-18, and u - delta rounds to u
-    when delta is under half the spacing of the doubles below u, at least u 2^-54 = 5.5e-17 u
-    (so for w < 12 u)."""
+    returned without the logarithms: the subtracted delta = w (l(z) - l(z - latent_K / w)),
+    l(x) = ln(1 + e^x), lies in [0, w e^z (1 + 4 2^-52)] for latent_K >= 0, below w 4.3e-18,
+    and u - delta rounds to u when delta is under half the spacing of the doubles below u, at
+    least u 2^-54 = 5.5e-17 u (so for w < 12 u)."""
     z = (u - T_m) / width
     if z < COLD_Z and latent_K >= 0.0 and width < 12.0 * u:
         return u
