@@ -275,13 +275,17 @@ def test_no_rate_reads_the_slots_the_jacobian_skips(which, params, params_v3):
         y = sol.y[:, k].ravel()
         f0, f = np.empty_like(y), np.empty_like(y)
         rhs(t[k], y, f0)
+        start = rhs.D.copy()  # every solve from the same strain rate, as the Jacobian's are
+        rhs(t[k], y, f0)
         for j in unread:
             for point in range(3):
                 for moved in (y[point * size + j] * 3.0 + 1.0, -1e3):
                     yy = y.copy()
                     yy[point * size + j] = moved
+                    rhs.D[:] = start
                     rhs(t[k], yy, f)
                     assert np.array_equal(f, f0), (k, model.layout.names_of_index()[j])
+        rhs.D[:] = start
     J = np.empty((y.size, y.size))
     rhs.jacobian(t[-1], y, f0, J)
     columns = np.tile(_UNREAD, 3)
