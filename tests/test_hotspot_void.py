@@ -80,6 +80,22 @@ def test_void_rhs_call_ceiling(props):
     assert res.nfev < 400 and res.njev < 15
 
 
+def test_inner_radius_cubed_is_the_source_power_s(props):
+    """The vectorised inner radius cubed equals, bit for bit, the one the compiled source
+    returns at each time: inside the grid, on its points, before and after it, and where the
+    porosity sits at its floor."""
+    t, f, fdot, Y = collapse(props, n=41)
+    f_min = 1e-3 * props.f0
+    forcing = PiecewiseForcing(t, {"f": f, "fd": fdot, "Y": Y, "tb": np.zeros_like(t)},
+                               signed=("fd", "tb"))
+    mesh = void_mesh(props, props.f0)
+    system = HeatSystem(props, mesh, void_source(props, mesh, forcing, f_min))
+    times = np.concatenate([[-1e-6, 0.0], np.linspace(0.0, t[-1], 397)[1:-1], t[1:], [1.0]])
+    expected = np.array([system.power(float(s))[1] for s in times])
+    assert np.array_equal(system.inner_radius_cubed(times), expected)
+    assert expected[-1] == pytest.approx(f_min * mesh.faces[-1] / (1.0 - f_min), rel=1e-12)
+
+
 def test_a_point_whose_porosity_undershoots_zero_by_its_tolerance_gets_its_void_hot_spot():
     """The point driver lets f_c undershoot 0 by its absolute tolerance (range_violation); the
     point's void hot spot takes that f_c at 0 rather than refusing the forcing (a scattered
