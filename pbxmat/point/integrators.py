@@ -38,7 +38,7 @@ import sksundae as sun
 from numba import njit
 
 from pbxmat.errors import InputError, SolverError
-from pbxmat.kernel_cache import cvode_state, specialised
+from pbxmat.kernel_cache import cvode_state, internal, specialised
 from pbxmat.kernel_status import OK
 from pbxmat.material.model import (
     Info,
@@ -46,7 +46,7 @@ from pbxmat.material.model import (
     MaterialModel,
     lagged_rate_jacobian_row,
 )
-from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_SIZE
+from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_LAYOUT, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
 from pbxmat.step_interpolation import between_steps
@@ -64,6 +64,14 @@ DEFAULT_DRIFT_TIME = 1e-6
 #: appendix A)
 JACOBIAN_INCREMENT = 1e-8
 METHODS = ("cvode", "explicit")
+#: the state's slots that no rate reads, integrals kept for the outputs: a perturbation of one
+#: changes no rate bit, so its Jacobian column is zero and ``batch_jacobian`` skips it (a test
+#: perturbs each and finds every rate unchanged, bit for bit)
+UNREAD_SLOTS = ("plastic_strain", "lam_a", "T_mech", "W_work", "W_ve", "W_p", "W_cr",
+                "W_cr_work", "W_fric", "face_heat")
+_UNREAD = np.zeros(STATE_SIZE, dtype=np.bool_)
+for _name in UNREAD_SLOTS:
+    _UNREAD[STATE_LAYOUT[_name]] = True
 
 
 @dataclass
@@ -86,7 +94,7 @@ class MechanicsSolution:
     y_steps: np.ndarray | None = None
 
 
-@njit(cache=True)
+@internal
 def _traction_targets(y: np.ndarray, g: np.ndarray, g_dot: np.ndarray, traction: np.ndarray,
                       a_cr: float, g_out: np.ndarray, g_dot_out: np.ndarray) -> None:
     """The imposed values and rates (6,) of one point: traction rows scaled by its intact share
@@ -163,11 +171,12 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     Each point's state and its STATE_SIZE perturbed copies (slot j moved by
     increment * max(|y_j|, typical_j)) are solved from the point's current strain rate; the
     unperturbed rates come from the same start, so that the difference sees no control
-    round-off of another start.  A perturbation that would leave the model's range is taken
-    the other way, and that of a porosity f_c on its floor f_min backward (above the floor the
-    collapse runs at a finite rate, which a difference quotient across that corner would put
-    into the Jacobian of a point held on the floor, ``PorosityFloor``); the block of a state
-    outside the range is zero (its rates are not-a-number, ``batch_rates``, so the Newton
+    round-off of another start.  The columns of ``UNREAD_SLOTS`` are left zero without a
+    solve (their difference is exactly zero).  A perturbation that would leave the model's
+    range is taken the other way, and that of a porosity f_c on its floor f_min backward (above
+    the floor the collapse runs at a finite rate, which a difference quotient across that corner
+    would put into the Jacobian of a point held on the floor, ``PorosityFloor``); the block of a
+    state outside the range is zero (its rates are not-a-number, ``batch_rates``, so the Newton
     iteration fails there and CVODE retries with a shorter step and a new Jacobian; a
     not-a-number block would poison every retry that reuses it).  The row of the lagged rate is
     the chain rule through the strain rows (``pbxmat.material.model.lagged_rate_jacobian_row``)."""
@@ -186,6 +195,8 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
             continue  # a zero block: CVODE's Newton iteration fails on the rates and retries
         yj = yi.copy()
         for j in range(-1, size):
+            if j >= 0 and _UNREAD[j]:
+                continue
             h = 0.0
             if j >= 0:
                 h = increment * max(abs(yi[j]), typical[j])
@@ -233,6 +244,9 @@ class _BatchRHS:
         self.stop: float | None = None
         self.nfev = 0
         self.njev = 0
+        #: the time of the last right-hand side [s], and the calls in a row at that time
+        self.last_t = -np.inf
+        self.stalled = 0
         #: (size,) the state's scale for the Jacobian increments (atol / rtol)
         self.typical = typical
         self.names = names or [f"point {i}" for i in range(self.n)]
@@ -273,6 +287,14 @@ class _BatchRHS:
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
         self.nfev += 1
+        if t != self.last_t:
+            self.last_t, self.stalled = t, 0
+        else:
+            self.stalled += 1
+            if self.stalled > STALL_CALLS:
+                raise SolverError(f"CVODE's step size has collapsed (t + h == t): {STALL_CALLS} "
+                                  "right-hand sides in a row at this time",
+                                  time_s=t, point=", ".join(self.names))
         row, status, comp, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
                                                         *self._rate_args)
         if row >= 0:
@@ -294,6 +316,14 @@ def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str
         i, j = np.argwhere(bad)[0]
         raise SolverError("state became non-finite", time_s=t, point=names[i],
                           variable=model.layout.names_of_index()[j])
+
+
+#: CVODE's one-step loop (``solve`` over two times) has no step limit: a step size that has
+#: collapsed (t + h == t) would spin for ever, every right-hand side at the same time.  More
+#: than ``STALL_CALLS`` right-hand sides in a row at exactly one time stop the run with a
+#: SolverError instead (a Newton iteration asks a few at one time: at most 5 in a row in a run
+#: that crawls through 21 000 right-hand sides of steps below 1e-15 s and recovers)
+STALL_CALLS = 2000
 
 
 #: a small-strain material point beyond this strain magnitude has failed (the imposed
