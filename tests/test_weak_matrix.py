@@ -64,6 +64,36 @@ def test_the_point_tests_of_every_weak_matrix_converge():
         assert qs[0] < qs[1] < qs[2]
 
 
+#: sets of the 648-run grid (benchmarks/weak_matrix.py --grid, the v4 set's other levers) whose
+#: quasi-static unconfined test failed CVODE's error test (sigma0, h, alpha_p, K0, c_init,
+#: beta_p): the sliding state's switch chattering (four), the yield kink chattering (two), the
+#: crack growing unstably past the peak to 5 mm (the last)
+ERROR_TEST_FAILURES = [(10e6, 0.0, 0.6, 1e5, 20e-6, 0.0), (10e6, 10e6, 0.0, 2.8e5, 120e-6, 0.0),
+                       (15e6, 10e6, 0.0, 2.8e5, 120e-6, 0.0), (15e6, 10e6, 0.35, 5e5, 20e-6, 0.0),
+                       (15e6, 20e6, 0.35, 2.8e5, 20e-6, 0.0), (20e6, 20e6, 0.6, 1e5, 20e-6, 0.0),
+                       (20e6, 0.0, 0.6, 1e5, 120e-6, 1.0)]
+
+
+@pytest.mark.parametrize("sigma0, h, alpha_p, K0, c_init, beta_p", ERROR_TEST_FAILURES)
+def test_a_fresh_start_after_a_failed_error_test_follows_the_tighter_solution(
+        sigma0, h, alpha_p, K0, c_init, beta_p):
+    """The quasi-static unconfined tests that failed CVODE's error test at an unlocated switch
+    of the model (docs/model.md appendix A, "Choice: a fresh start after a failed error test")
+    run to 5 % strain, and their stress and crack agree with the run at a tenfold tighter
+    tolerance (measured: peak stress within 2e-6, the final stress within 1 % and the crack
+    within 0.8 % on the unstably grown 5 mm crack, within 3e-5 elsewhere)."""
+    p = load_parameters(overrides={"plasticity.sigma0": sigma0, "plasticity.h": h,
+                                   "plasticity.alpha_p": alpha_p, "crack.K0": K0,
+                                   "crack.c_init": c_init, "hotspot.beta_p": beta_p})
+    runs = [run_test(p, "uniaxial-stress", 1e-3, 0.05, n_out=51, rtol=rtol)
+            for rtol in (1e-6, 1e-7)]
+    stress = [-r.history["stress_zz [Pa]"].to_numpy() for r in runs]
+    assert stress[0].max() == pytest.approx(stress[1].max(), rel=1e-5)
+    assert stress[0][-1] == pytest.approx(stress[1][-1], rel=0.02)
+    crack = [r.summary["final_crack_radius_m"] for r in runs]
+    assert crack[0] == pytest.approx(crack[1], rel=0.02)
+
+
 @pytest.mark.parametrize("rate, dt, implicit", [(1e3, 2e-8, False), (1e3, 1e-7, True),
                                                 (1e4, 5e-9, True)])
 def test_the_column_update_gives_the_drivers_unconfined_peak(weak, rate, dt, implicit):

@@ -355,11 +355,23 @@ def _check_admissible(Y: np.ndarray, t: float, model: MaterialModel, names: list
                           variable="strain")
 
 
+#: CVODE's flags of a step that failed its local error test (CV_ERR_FAILURE) or its Newton
+#: iteration (CV_CONV_FAILURE) too often: at a discontinuity of the right-hand side that no root
+#: function locates (a switch of the model's regime), the multistep history reaches across the
+#: switch and every shorter step fails its error test again; a fresh start from the last
+#: accepted step (order 1, its own first step) has no history across it.  A restart needs an
+#: accepted step since the last one, so the count bounds the work of a run that cannot go on
+RESTARTABLE = (-3, -4)
+RESTARTS = 20
+
+
 class _Steps(NamedTuple):
-    """The times (m,) [s] and flat states (m, n * size) at CVODE's internal steps of a span."""
+    """The times (m,) [s] and flat states (m, n * size) at CVODE's internal steps of a span, and
+    how often CVODE started afresh in it after a failed step (``RESTARTABLE``)."""
 
     t: np.ndarray
     y: np.ndarray
+    restarts: int
 
 
 class PorosityFloor:
@@ -399,13 +411,24 @@ def _cvode_span(solver: sun.cvode.CVODE, t0: float, y0: np.ndarray, stop: float,
     """CVODE from a fresh start at (t0, y0) to ``stop``, the states at every internal step
     (scikit-sundae's compiled one-step loop, ``solve`` over two times); at a root of the
     porosity ``floor`` the points whose f_c reached it are held there and CVODE starts afresh.
-    A failure raises SolverError with where and why."""
+    A failure of CVODE's error or convergence test after at least one accepted step starts
+    CVODE afresh from its last accepted step (at most ``RESTARTS`` times in a span, docs/model.md
+    appendix A, "Choice: a fresh start after a failed error test"); any other failure raises
+    SolverError with where and why."""
     t_parts, y_parts = [], []
+    restarts = 0
     while True:  # each root holds one more point (else SolverError): at most n roots
         res = solver.solve(np.array([t0, stop]), y0)
         if not res.success:
             reached = res.t[:-1]  # the failed call's own time is not set on every failure
             _check_finite(np.asarray(res.y[-1]), float(reached[-1]), model, names)
+            if (res.status in RESTARTABLE and restarts < RESTARTS
+                    and float(reached[-1]) > t0):
+                restarts += 1  # the accepted steps stand; the failed one is not in res
+                t_parts.append(reached)
+                y_parts.append(res.y[:-1])
+                t0, y0 = float(reached[-1]), np.array(res.y[-2], dtype=float)
+                continue
             raise SolverError(f"CVODE: {res.message}", time_s=float(reached[-1]),
                               point=", ".join(names))
         if res.status != 2:  # no root: the span is done
@@ -426,7 +449,7 @@ def _cvode_span(solver: sun.cvode.CVODE, t0: float, y0: np.ndarray, stop: float,
             break
     t, y = np.concatenate(t_parts), np.concatenate(y_parts)
     later = np.append(t[1:] > t[:-1], True)  # a root at a step's time: the state held there
-    return _Steps(t[later], y[later])
+    return _Steps(t[later], y[later], restarts)
 
 
 @counted  # SUNDIALS' messages off stdout, counted in stats["sundials_warnings"]
@@ -497,9 +520,11 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
         solver = sun.cvode.CVODE(rhs, **options)
         t_now, y_now = float(t_out[0]), y_start.ravel().copy()
         steps_t, steps_y = [np.array([t_now])], [y_now[None, :]]
+        restarts = 0
         for span, stop in enumerate(stops):
             rhs.stop = float(stop)
             res = _cvode_span(solver, t_now, y_now, rhs.stop, model, names, floor)
+            restarts += res.restarts
             inside = np.nonzero(span_of[1:] == span)[0] + 1
             Y = between_steps(res.t, res.y, t_out[inside]).reshape(inside.size, n, size)
             for k, Yk in zip(inside, Y, strict=True):
@@ -513,7 +538,7 @@ def integrate(model: MaterialModel, paths: list[LoadingPath], t_out: np.ndarray,
         if record_steps:
             t_steps = np.concatenate(steps_t)
             y_steps = np.concatenate(steps_y).reshape(t_steps.size, n, size).transpose(1, 0, 2)
-        stats.update(nfev=rhs.nfev, njev=rhs.njev, rtol=rtol)
+        stats.update(nfev=rhs.nfev, njev=rhs.njev, rtol=rtol, cvode_restarts=restarts)
     else:
         y = y_start.ravel().copy()
         t = t_out[0]
