@@ -20,7 +20,8 @@ the drop-weight model uses for its seven monitored points.
   states together (``_BatchRHS.jacobian``), so a Jacobian costs about as much as two
   right-hand sides instead of one per state variable.  A point whose true porosity falls
   onto its floor f_min stops the span there (CVODE's root finding) and is held on it from then
-  on (``PorosityFloor``).
+  on (``PorosityFloor``).  A step that fails CVODE's error or Newton test too often, after an
+  accepted step, starts CVODE afresh from the last accepted step (``RESTARTABLE``).
 - ``method="explicit"``: Heun's method (explicit, second order) with the fixed step ``dt``
   (default 5 ns, the source paper's step): the accuracy reference of the benchmarks and tests.
 
