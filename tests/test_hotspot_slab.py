@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pbxmat.errors import InputError
+from pbxmat.errors import InputError, SolverError
 from pbxmat.hotspot import HotspotProperties, solve_crack_hotspot, solve_wall_hotspot
 from pbxmat.hotspot.conduction import BANDWIDTH, CRACK, HeatSystem
 from pbxmat.hotspot.forcing import PiecewiseForcing
@@ -251,3 +251,29 @@ def test_temperature_below_the_melting_range_is_the_full_formula_bit_for_bit():
             assert np.array_equal(got, ref), (width, latent_K)
             cold = (u - T_m) / width < COLD_Z
             assert np.array_equal(got[cold], u[cold])
+
+
+def test_a_collapsed_hot_spot_step_stops_with_a_solver_error(props):
+    """The hot spots' CVODE runs the same compiled one-step loop as the points' mechanics, which
+    has no step limit: more than STALL_CALLS right-hand sides in a row at exactly one time
+    (t + h == t) stop it with a SolverError naming the time, the hot spot and T; a time that
+    moves, however little, does not (pbxmat.stalled_step)."""
+    from pbxmat.hotspot.conduction import _cvode_rhs
+    from pbxmat.stalled_step import STALL_CALLS, StalledStep
+
+    mesh = slab_mesh(props, 12, 1e-7)
+    forcing = PiecewiseForcing(np.array([0.0, 1.0]),
+                               {"s": [5e8, 5e8], "q": [7.5e7, 7.5e7], "tb": [1e5, 1e5]})
+    system = HeatSystem(props, mesh, slab_source(props, mesh, forcing, CRACK))
+    rhs = _cvode_rhs(system, StalledStep("E (crack)", variable="T"))
+    state = system.initial_state(np.full(mesh.n, 300.0), np.zeros(mesh.n))
+    state.setflags(write=False)  # as CVODE passes it
+    out = np.empty(state.size)
+    t = 1e-6
+    for k in range(3 * STALL_CALLS):  # a crawl: steps of one ulp, back and forth
+        rhs(np.nextafter(t, 1.0) if k % 2 else t, state, out)
+    for _ in range(STALL_CALLS + 1):  # stuck at t, as a step of t + h == t is
+        rhs(t, state, out)
+    with pytest.raises(SolverError, match="step size has collapsed") as err:
+        rhs(t, state, out)
+    assert (err.value.time_s, err.value.point, err.value.variable) == (t, "E (crack)", "T")

@@ -84,7 +84,8 @@ def test_a_collapsed_step_stops_with_a_solver_error_instead_of_spinning(params, 
     at exactly one time (t + h == t) stop the run with a SolverError naming the time; a time
     that moves, however little, does not."""
     from pbxmat.material.model import MaterialModel
-    from pbxmat.point.integrators import STALL_CALLS, _BatchRHS
+    from pbxmat.point.integrators import _BatchRHS
+    from pbxmat.stalled_step import STALL_CALLS
 
     model = MaterialModel(params)
     rhs = _BatchRHS(model, list(paths.values()), np.zeros(2, dtype=bool), 1e-6,

@@ -38,6 +38,7 @@ from pbxmat.hotspot.mesh import FVMesh
 from pbxmat.hotspot.properties import HotspotProperties
 from pbxmat.kernel_cache import cvode_state, internal, specialised
 from pbxmat.material.thermal import arrhenius_rate
+from pbxmat.stalled_step import StalledStep
 from pbxmat.step_interpolation import between_steps
 from pbxmat.sundials_output import counted
 
@@ -460,14 +461,17 @@ def _event_arrays(events: Sequence[Event]) -> tuple[np.ndarray, ...]:
             np.array([ev.horizon for ev in events], dtype=float))
 
 
-def _cvode_rhs(system: HeatSystem) -> Callable[[float, np.ndarray, np.ndarray], None]:
-    """``system.rhs`` for CVODE: the same kernel, specialised to CVODE's argument types."""
+def _cvode_rhs(system: HeatSystem,
+               stalled: StalledStep) -> Callable[[float, np.ndarray, np.ndarray], None]:
+    """``system.rhs`` for CVODE: the same kernel, specialised to CVODE's argument types, each
+    call's time checked by ``stalled`` (a collapsed step raises SolverError)."""
     kernel, source = system.kernel, system.source
     rhs = specialised(heat_rhs, 0.0, cvode_state(system.size), np.zeros(system.size), kernel,
                       source)
 
     def fn(t: float, state: np.ndarray, out: np.ndarray) -> None:
         system.calls += 1
+        stalled.check(t)
         rhs(t, state, out, kernel, source)
 
     return fn
@@ -533,7 +537,7 @@ def integrate_cvode(system: HeatSystem, state0: np.ndarray, t_out: np.ndarray, *
         options.update(lband=BANDWIDTH, uband=BANDWIDTH)
     if events:
         options.update(eventsfn=_event_function(system, events), num_events=len(events))
-    rhs = _cvode_rhs(system)
+    rhs = _cvode_rhs(system, StalledStep(point, variable="T"))
     calls0 = system.calls
     t_end = float(t_out[-1])
     traj = Trajectory(t=np.empty(0), states=np.empty(0), steps=0)

@@ -50,6 +50,7 @@ from pbxmat.material.model import (
 from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_LAYOUT, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
+from pbxmat.stalled_step import StalledStep
 from pbxmat.step_interpolation import between_steps
 from pbxmat.sundials_output import counted
 
@@ -245,12 +246,10 @@ class _BatchRHS:
         self.stop: float | None = None
         self.nfev = 0
         self.njev = 0
-        #: the time of the last right-hand side [s], and the calls in a row at that time
-        self.last_t = -np.inf
-        self.stalled = 0
         #: (size,) the state's scale for the Jacobian increments (atol / rtol)
         self.typical = typical
         self.names = names or [f"point {i}" for i in range(self.n)]
+        self.stalled = StalledStep(", ".join(self.names))
         self.paths = PathBatch(paths).arrays
         g, g_dot = np.empty((self.n, 6)), np.empty((self.n, 6))  # the kernels' scratch
         self._rate_args = (self.a, self.b, self.traction, self.drift_time, self.burning,
@@ -288,14 +287,7 @@ class _BatchRHS:
 
     def __call__(self, t: float, y: np.ndarray, yp: np.ndarray) -> None:
         self.nfev += 1
-        if t != self.last_t:
-            self.last_t, self.stalled = t, 0
-        else:
-            self.stalled += 1
-            if self.stalled > STALL_CALLS:
-                raise SolverError(f"CVODE's step size has collapsed (t + h == t): {STALL_CALLS} "
-                                  "right-hand sides in a row at this time",
-                                  time_s=t, point=", ".join(self.names))
+        self.stalled.check(t)
         row, status, comp, res, rel = self._cvode_rates(t, self._left(t), self.paths, y, yp,
                                                         *self._rate_args)
         if row >= 0:
@@ -317,14 +309,6 @@ def _check_finite(y: np.ndarray, t: float, model: MaterialModel, names: list[str
         i, j = np.argwhere(bad)[0]
         raise SolverError("state became non-finite", time_s=t, point=names[i],
                           variable=model.layout.names_of_index()[j])
-
-
-#: CVODE's one-step loop (``solve`` over two times) has no step limit: a step size that has
-#: collapsed (t + h == t) would spin for ever, every right-hand side at the same time.  More
-#: than ``STALL_CALLS`` right-hand sides in a row at exactly one time stop the run with a
-#: SolverError instead (a Newton iteration asks a few at one time: at most 5 in a row in a run
-#: that crawls through 21 000 right-hand sides of steps below 1e-15 s and recovers)
-STALL_CALLS = 2000
 
 
 #: a small-strain material point beyond this strain magnitude has failed (the imposed
