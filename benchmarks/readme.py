@@ -18,7 +18,7 @@ tests/test_readme.py, runs them and compares their blocks with the README); the 
 
     python benchmarks/readme.py            # every example: rewrites README.md
     python benchmarks/readme.py --cheap    # the cheap ones only
-    python benchmarks/readme.py --check    # compare, write nothing; exit 1 on a difference
+    python benchmarks/readme.py --check    # compare (not printed run times); exit 1 on a difference
 """
 
 from __future__ import annotations
@@ -138,6 +138,16 @@ def printed_blocks(text: str) -> dict[str, str]:
     return {m.group(2): m.group(4).rstrip("\n") for m in OUTPUT.finditer(text)}
 
 
+
+#: a run time a command prints itself (the calibration's "..., 102 model runs, 2.3 s")
+_PRINTED_TIME = re.compile(r"(model runs), [0-9.]+ s\b")
+
+
+def comparable(block: str) -> str:
+    """A printed block without the run time the command printed in it, which ``--check``
+    does not compare."""
+    return _PRINTED_TIME.sub(r"\1, - s", block)
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cheap", action="store_true", help="run the cheap examples only")
@@ -160,7 +170,7 @@ def main() -> int:
         new = rewrite(text, outcomes)
         if args.check:
             differ = [n for n, block in printed_blocks(new).items()
-                      if n in outcomes and block != printed_blocks(text)[n]]
+                      if n in outcomes and comparable(block) != comparable(printed_blocks(text)[n])]
             print("printed blocks differ: " + ", ".join(differ) if differ else "README up to date")
             return 1 if differ else 0
         README.write_text(new)

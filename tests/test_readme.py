@@ -53,3 +53,10 @@ def test_rewrite_puts_in_blocks_and_times():
     assert "```\nnew\nlines\n```" in new and "# about 2 s" in new
     assert "<!-- readme-time: x -->about 2 s<!-- /readme-time -->" in new
     assert readme.about(151.6) == "about 2.5 min" and readme.about(0.2) == "about 1 s"
+
+
+def test_check_ignores_the_run_time_a_command_prints_but_not_its_results():
+    line = "cost 0.01905 -> 8.9431e-05; 31 evaluations, 102 model runs, {} s"
+    assert readme.comparable(line.format("4.8")) == readme.comparable(line.format("2.3"))
+    assert readme.comparable(line.format("4.8")) != readme.comparable(
+        line.replace("31 evaluations", "32 evaluations").format("4.8"))
