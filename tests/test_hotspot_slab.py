@@ -255,9 +255,8 @@ def test_temperature_below_the_melting_range_is_the_full_formula_bit_for_bit():
 
 def test_a_collapsed_hot_spot_step_stops_with_a_solver_error(props):
     """The hot spots' CVODE runs the same compiled one-step loop as the points' mechanics, which
-    has no step limit: more than STALL_CALLS right-hand sides in a row at exactly one time
-    (t + h == t) stop it with a SolverError naming the time, the hot spot and T; a time that
-    moves, however little, does not (pbxmat.stalled_step)."""
+    has no step limit: their right-hand side passes its time through the collapsed-step guard
+    (tests/test_stalled_step.py), whose SolverError names the time, the hot spot and T."""
     from pbxmat.hotspot.conduction import _cvode_rhs
     from pbxmat.stalled_step import STALL_CALLS, StalledStep
 
@@ -269,11 +268,8 @@ def test_a_collapsed_hot_spot_step_stops_with_a_solver_error(props):
     state = system.initial_state(np.full(mesh.n, 300.0), np.zeros(mesh.n))
     state.setflags(write=False)  # as CVODE passes it
     out = np.empty(state.size)
-    t = 1e-6
-    for k in range(3 * STALL_CALLS):  # a crawl: steps of one ulp, back and forth
-        rhs(np.nextafter(t, 1.0) if k % 2 else t, state, out)
-    for _ in range(STALL_CALLS + 1):  # stuck at t, as a step of t + h == t is
-        rhs(t, state, out)
+    for _ in range(STALL_CALLS + 1):
+        rhs(1e-6, state, out)
     with pytest.raises(SolverError, match="step size has collapsed") as err:
-        rhs(t, state, out)
-    assert (err.value.time_s, err.value.point, err.value.variable) == (t, "E (crack)", "T")
+        rhs(1e-6, state, out)
+    assert (err.value.time_s, err.value.point, err.value.variable) == (1e-6, "E (crack)", "T")

@@ -80,9 +80,9 @@ def test_a_single_point_failure_is_raised_as_it_is(params, paths, monkeypatch):
 
 
 def test_a_collapsed_step_stops_with_a_solver_error_instead_of_spinning(params, paths):
-    """CVODE's one-step loop has no step limit: more than STALL_CALLS right-hand sides in a row
-    at exactly one time (t + h == t) stop the run with a SolverError naming the time; a time
-    that moves, however little, does not."""
+    """CVODE's one-step loop has no step limit: the points' right-hand side passes its time
+    through the collapsed-step guard (tests/test_stalled_step.py), whose SolverError names
+    the time and every point of the joint integration."""
     from pbxmat.material.model import MaterialModel
     from pbxmat.point.integrators import _BatchRHS
     from pbxmat.stalled_step import STALL_CALLS
@@ -93,14 +93,11 @@ def test_a_collapsed_step_stops_with_a_solver_error_instead_of_spinning(params, 
                     names=list(paths))
     y = model.initial_state(2).ravel()
     yp = np.empty_like(y)
-    t = 1e-6
-    for k in range(3 * STALL_CALLS):  # a crawl: steps of one ulp, back and forth
-        rhs(np.nextafter(t, 1.0) if k % 2 else t, y, yp)
-    for _ in range(STALL_CALLS + 1):  # stuck at t, as a step of t + h == t is
-        rhs(t, y, yp)
+    for _ in range(STALL_CALLS + 1):
+        rhs(1e-6, y, yp)
     with pytest.raises(SolverError, match="step size has collapsed") as err:
-        rhs(t, y, yp)
-    assert err.value.time_s == t and "A, B" in str(err.value)
+        rhs(1e-6, y, yp)
+    assert err.value.time_s == 1e-6 and "A, B" in str(err.value)
 
 
 def test_a_scattered_campaign_tablet_whose_joint_step_collapsed_is_evaluated():
