@@ -138,7 +138,6 @@ def printed_blocks(text: str) -> dict[str, str]:
     return {m.group(2): m.group(4).rstrip("\n") for m in OUTPUT.finditer(text)}
 
 
-
 #: a run time a command prints itself (the calibration's "..., 102 model runs, 2.3 s")
 _PRINTED_TIME = re.compile(r"(model runs), [0-9.]+ s\b")
 
@@ -147,6 +146,7 @@ def comparable(block: str) -> str:
     """A printed block without the run time the command printed in it, which ``--check``
     does not compare."""
     return _PRINTED_TIME.sub(r"\1, - s", block)
+
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
