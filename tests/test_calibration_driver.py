@@ -12,21 +12,25 @@ from click.testing import CliRunner
 
 from cli import main
 from pbxmat.calibration.synthetic import SyntheticTest, write_synthetic
-from pbxmat.parameters import load_parameters
+from pbxmat.parameters import load_parameters, shipped_file
 
-TRUE_K0 = 2.0e5  # Pa m^0.5; the shipped start value is 2.8e5
+TRUE_K0 = 2.0e5  # Pa m^0.5; the v3 start value is 2.8e5
+V3 = shipped_file("pbx_hmx95_v3.toml")
 
 
 @pytest.mark.slow
 def test_driver_fit_recovers_k0_through_the_command(tmp_path: Path) -> None:
-    base = load_parameters()
+    """On the v3 set, whose unconfined curves the cracks shape; under the shipped v4 matrix
+    the cracks grow little before 6 % strain and K0 hardly moves the curves."""
+    base = load_parameters(V3)
     tests = [SyntheticTest("u200", 2.0e2, 293.0, "uniaxial-stress", 0.06),
              SyntheticTest("u2000", 2.0e3, 293.0, "uniaxial-stress", 0.06)]
     # 12 points + origin: with --n-out 13 the model grid is the data grid (no interpolation)
     write_synthetic(tmp_path / "d.csv", base, tests, truth={"crack.K0": TRUE_K0},
                     n_points=12, noise=0.01, seed=0)
     out = tmp_path / "out"
-    result = CliRunner().invoke(main, ["calibrate", str(tmp_path / "d.csv"), "--fit", "K0",
+    result = CliRunner().invoke(main, ["calibrate", str(tmp_path / "d.csv"), "--params", str(V3),
+                                       "--fit", "K0",
                                        "--out", str(out), "--n-out", "13", "--max-evals", "20",
                                        "--json"])
     assert result.exit_code == 0, result.output

@@ -113,10 +113,13 @@ def test_compressive_stress_rises_with_strain_rate(params):
 
 
 @pytest.mark.slow
-def test_peak_compressive_stress_rises_with_strain_rate(params):
+def test_peak_compressive_stress_rises_with_strain_rate(params_v3):
+    """On the v3 set, whose cracks soften it into a peak inside the run; the shipped v4 matrix
+    still hardens at 5 % strain (docs/validation.md, "The material responses"), so its
+    strength rises with the rate at a fixed strain (the test above)."""
     peaks = []
     for rate, strain in ((1e-3, 0.05), (1.0, 0.06), (1e3, 0.05)):
-        s = run_test(params, "uniaxial-stress", rate=rate, strain=strain, n_out=121).summary
+        s = run_test(params_v3, "uniaxial-stress", rate=rate, strain=strain, n_out=121).summary
         assert abs(s["strain_at_peak"]) < strain * 0.98  # the peak lies inside the run
         peaks.append(-s["peak_stress_Pa"])
     assert peaks[0] < peaks[1] < peaks[2]
