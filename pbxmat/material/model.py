@@ -105,7 +105,13 @@ from pbxmat.material.state import (
     STATE_SIZE,
     StateLayout,
 )
-from pbxmat.material.tensors import double_dot, normal_component, principal_axes, trace
+from pbxmat.material.tensors import (
+    deviator_into,
+    double_dot,
+    normal_component,
+    principal_axes,
+    trace,
+)
 from pbxmat.material.viscoelastic import (
     crack_dissipation,
     crack_strain_power,
@@ -467,21 +473,19 @@ def lagged_rate_jacobian_row(J: np.ndarray, o: int, ydot: np.ndarray,
     increment of a stress or of the density (0.1 Pa, 1e-5 kg/m^3: 0.1-120 Pa of stress) moves
     D by up to 0.02 1/s, fifteen times a quasi-static 1e-3 1/s, where |D'| is far from linear
     (docs/model.md appendix A).  At D' = 0, where the norm has its kink, the row is kept."""
-    D = ydot[S_STRAIN:S_STRAIN + 6]
-    third = trace(D) / 3.0
     D_dev = np.empty(6)
-    for k in range(6):
-        D_dev[k] = D[k] - (third if k < 3 else 0.0)
+    deviator_into(ydot[S_STRAIN:S_STRAIN + 6], D_dev)
     eff = math.sqrt(1.5 * max(double_dot(D_dev, D_dev), 0.0))
     if not eff > 0.0:
         return
+    dD = np.empty(6)
     dD_dev = np.empty(6)
     row = o + S_RATE
     for j in range(STATE_SIZE):
         col = o + j
-        third = (J[o + S_STRAIN, col] + J[o + S_STRAIN + 1, col] + J[o + S_STRAIN + 2, col]) / 3.0
         for k in range(6):
-            dD_dev[k] = J[o + S_STRAIN + k, col] - (third if k < 3 else 0.0)
+            dD[k] = J[o + S_STRAIN + k, col]
+        deviator_into(dD, dD_dev)
         J[row, col] = 1.5 * double_dot(D_dev, dD_dev) / (eff * K.tau_rate)
     J[row, o + S_RATE] -= 1.0 / K.tau_rate
 
