@@ -238,3 +238,38 @@ def test_figure_has_one_panel_per_strain_rate(tmp_path: Path, base: Parameters) 
     image = imread(plot_fit(fit, tmp_path / "fit.png"))
     assert image.shape[1] == round(4.2 * len(RATES) * 120)  # 4.2 in per panel at 120 dpi
     assert image.shape[0] == round(3.8 * 120)
+
+
+def _crack_forward(weight: float, power: int):
+    """jc_forward times 1 + weight (K0 / K0_base - 1)^power: the data's dependence on K0."""
+    def forward(params: Parameters, test_type: str, rate: float, strain: float,
+                n_out: int) -> tuple[np.ndarray, np.ndarray]:
+        eps, sig = jc_forward(params, test_type, rate, strain, n_out)
+        return eps, sig * (1.0 + weight * (params.crack.K0 / K0_BASE - 1.0) ** power)
+    return forward
+
+
+K0_BASE = 2.8e5  # [Pa m^0.5] the v3 set's K0, the data's truth
+
+
+def test_a_single_weak_parameter_is_reported_undetermined(tmp_path: Path,
+                                                          base: Parameters) -> None:
+    # one parameter: its single singular value is always the largest, so the rank test passes;
+    # at the minimum of a weak quadratic the data fix K0 to nothing like its value
+    assert base.crack.K0 == K0_BASE
+    weak = _crack_forward(1e-3, 2)
+    data = write_curves(tmp_path, base, weak, noise=0.01, seed=5)
+    fit = calibrate(data, base.with_values(TRUE), ["K0"], forward=weak)
+    se, value = fit.standard_errors["crack.K0"], fit.values["crack.K0"]
+    assert fit.converged and not fit.at_bound
+    assert np.isfinite(se) and se > value
+    assert fit.undetermined == ("crack.K0",) and not fit.identifiable
+    assert "standard error above 1 x the value for crack.K0" in fit.statement()
+    assert json.loads(dumps(fit.summary()))["undetermined"] == ["crack.K0"]
+    # the same parameter with a strong linear dependence is determined
+    strong = _crack_forward(0.5, 1)
+    data = write_curves(tmp_path, base, strong, noise=0.01, seed=6)
+    fit = calibrate(data, base.with_values({**TRUE, "crack.K0": 3.0e5}), ["K0"], forward=strong)
+    assert fit.identifiable and fit.undetermined == ()
+    assert fit.standard_errors["crack.K0"] < 0.05 * fit.values["crack.K0"]
+    assert abs(fit.values["crack.K0"] - K0_BASE) < 3.0 * fit.standard_errors["crack.K0"]

@@ -10,7 +10,10 @@ the solution (in z, mapped back to x):
 
 (m residuals, p parameters; the usual linearised, residual-variance-scaled estimate).
 Directions whose singular value is below ``1e-8`` times the largest are reported as not
-identifiable (standard error infinite) instead of being inverted.  See docs/data.md.
+identifiable (standard error infinite) instead of being inverted.  A parameter whose finite
+standard error exceeds its fitted value (``UNDETERMINED_RSE``) is reported as not determined by
+the data: the rank test alone cannot see a single weak parameter, whose one singular value is
+always the largest.  See docs/data.md.
 """
 
 from __future__ import annotations
@@ -59,6 +62,11 @@ crack.c_init is also capped at 0.99 a_cr (the schema's cross-check c_init < a_cr
 
 IDENTIFIABILITY_RCOND = 1.0e-8
 """Singular values of J below this fraction of the largest count as non-identifiable."""
+
+UNDETERMINED_RSE = 1.0
+"""A parameter off its bounds whose standard error exceeds this multiple of its fitted value's
+magnitude is not determined by the data (its one-standard-error interval reaches zero or twice
+the value: not even its order of magnitude is fixed)."""
 
 AT_BOUND_RTOL = 1.0e-4
 """A fitted value closer to a bound than this fraction of its search interval is on the bound
@@ -215,8 +223,11 @@ class FitResult:
         status > 0.
     at_bound : tuple of str
         Parameters that ended on a bound (their standard error is not meaningful).
+    undetermined : tuple of str
+        Parameters off their bounds whose standard error exceeds ``UNDETERMINED_RSE`` times
+        their fitted value's magnitude (infinite ones included).
     identifiable : bool
-        J has full rank at the solution.
+        J has full rank at the solution and no parameter is undetermined.
     params : Parameters
         The full parameter set with the fitted values and their [C] sources.
     residuals : pandas.DataFrame
@@ -244,6 +255,7 @@ class FitResult:
     message: str
     converged: bool
     at_bound: tuple[str, ...]
+    undetermined: tuple[str, ...]
     identifiable: bool
     params: Parameters
     residuals: pd.DataFrame
@@ -259,7 +271,9 @@ class FitResult:
         if self.at_bound:
             extra.append(f"on a bound: {', '.join(self.at_bound)}")
         if not self.identifiable:
-            extra.append("not all parameters identifiable from these data")
+            weak = (f": standard error above {UNDETERMINED_RSE:g} x the value for "
+                    f"{', '.join(self.undetermined)}" if self.undetermined else "")
+            extra.append(f"not all parameters identifiable from these data{weak}")
         tail = f" ({'; '.join(extra)})" if extra else ""
         return f"{head} (status {self.status}: {self.message}){tail}"
 
@@ -307,6 +321,7 @@ class FitResult:
             "evaluations": self.evaluations,
             "model_runs": self.model_runs,
             "identifiable": self.identifiable,
+            "undetermined": list(self.undetermined),
             "elapsed_s": self.elapsed_s,
             "data": {"file": str(self.dataset.path), "source": self.dataset.source,
                      "data_kind": self.dataset.data_kind, "location": self.dataset.location,
@@ -393,9 +408,11 @@ def calibrate(dataset: Dataset, params: Parameters, fit: Sequence[str], *,
     finally:
         bar.close()
     values = values_of(res.x)
-    cov, se, corr, identifiable = _uncertainty(res.jac, 2.0 * res.cost / (m - p), scale, names)
+    cov, se, corr, full_rank = _uncertainty(res.jac, 2.0 * res.cost / (m - p), scale, names)
     at_bound = tuple(n for n in names if min(values[n] - box[n][0], box[n][1] - values[n])
                      <= AT_BOUND_RTOL * (box[n][1] - box[n][0]))
+    undetermined = tuple(n for n in names if n not in at_bound
+                         and not se[n] <= UNDETERMINED_RSE * abs(values[n]))
     date = date or datetime.now(timezone.utc).date().isoformat()
     sources = {n: (f"[C] fitted by pbxmat calibrate to {dataset.source} on {date}, objective "
                    f"{res.cost:.6g}, standard error {se[n]:.3g}") for n in names}
@@ -408,7 +425,8 @@ def calibrate(dataset: Dataset, params: Parameters, fit: Sequence[str], *,
         standard_errors=se, covariance=cov, correlation=corr, initial_cost=bar.first,
         cost=float(res.cost), n_residuals=m, evaluations=bar.evaluations,
         model_runs=objective.n_runs, status=int(res.status), message=str(res.message),
-        converged=bool(res.status > 0), at_bound=at_bound, identifiable=identifiable,
+        converged=bool(res.status > 0), at_bound=at_bound, undetermined=undetermined,
+        identifiable=full_rank and not undetermined,
         params=fitted, residuals=residuals, curves_initial=curves_initial,
         curves_fitted=curves_fitted, dataset=dataset, elapsed_s=time.perf_counter() - start)
 
