@@ -134,8 +134,8 @@ LAG_STIFFNESS = 1.0 / 3.0
 class MaterialConstants(NamedTuple):
     """The numbers of the material kernels, in SI units (from a validated parameter set)."""
 
-    G_n: np.ndarray        # (5,) Maxwell element shear moduli [Pa]
-    r_n: np.ndarray        # (5,) relaxation rates [1/s]
+    G_n: tuple[float, ...]  # (5,) Maxwell element shear moduli [Pa]
+    r_n: tuple[float, ...]  # (5,) relaxation rates [1/s]
     G: float               # instantaneous shear modulus sum(G_n) [Pa]
     r_max: float           # fastest relaxation rate [1/s]
     nu: float              # Poisson's ratio [-]
@@ -188,7 +188,8 @@ class MaterialConstants(NamedTuple):
         cr, pl, eq, th, re = (params.crack, params.plasticity, params.eos, params.thermal,
                               params.reaction)
         return cls(
-            G_n=G_n, r_n=r_n, G=float(G_n.sum()), r_max=float(r_n.max()), nu=nu, a_cr=cr.a_cr,
+            G_n=tuple(float(g) for g in G_n), r_n=tuple(float(r) for r in r_n),
+            G=float(G_n.sum()), r_max=float(r_n.max()), nu=nu, a_cr=cr.a_cr,
             m=cr.m, v_max=cr.v_max, beta_v=cr.beta_v, alpha_v=cr.alpha_v, K0=cr.K0,
             mu_s=cr.mu_s, mu_d=cr.mu_d, tau_rate=cr.tau_rate, q1=pl.q1, q2=pl.q2, q3=pl.q3,
             sigma0=pl.sigma0, h=pl.h, n_JC=pl.n_JC, C_JC=pl.C_JC, eps_dot0=pl.eps_dot0,

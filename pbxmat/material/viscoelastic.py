@@ -32,6 +32,16 @@ def damage(c: float, a_cr: float) -> float:
     return x / (1.0 + x)
 
 
+@internal(inline=True)
+def total_modulus(G_n: np.ndarray | tuple[float, ...]) -> float:
+    """sum(G_n) [Pa] of the five element moduli, added in order from 0 (``ndarray.sum``'s
+    arithmetic, for an array or a tuple)."""
+    G = 0.0
+    for n in range(5):
+        G += G_n[n]
+    return G
+
+
 @internal
 def deviatoric_stress_rate(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot: float,
                            G_n: np.ndarray, r_n: np.ndarray, a_cr: float,
@@ -41,7 +51,7 @@ def deviatoric_stress_rate(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot:
     Also fills ``growth`` (6,) with the crack-growth term 3 x (c_dot/c) s [Pa/s] and returns
     x [-], which the element rates reuse.  Arguments as for :func:`maxwell_rates`.
     """
-    G = G_n.sum()
+    G = total_modulus(G_n)
     x = (c / a_cr) ** 3
     k = 3.0 * x * (c_dot / c)
     for j in range(6):
@@ -73,7 +83,7 @@ def maxwell_rates(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot: float,
     """
     growth = np.empty(6)
     x = deviatoric_stress_rate(s_n, e_star, c, c_dot, G_n, r_n, a_cr, s_dot, growth)
-    G = G_n.sum()
+    G = total_modulus(G_n)
     for n in range(5):
         share = G_n[n] / G
         for j in range(6):
