@@ -240,6 +240,9 @@ def test_figure_has_one_panel_per_strain_rate(tmp_path: Path, base: Parameters) 
     assert image.shape[0] == round(3.8 * 120)
 
 
+K0_BASE = 2.8e5  # [Pa m^0.5] the v3 set's K0, the data's truth
+
+
 def _crack_forward(weight: float, power: int):
     """jc_forward times 1 + weight (K0 / K0_base - 1)^power: the data's dependence on K0."""
     def forward(params: Parameters, test_type: str, rate: float, strain: float,
@@ -247,9 +250,6 @@ def _crack_forward(weight: float, power: int):
         eps, sig = jc_forward(params, test_type, rate, strain, n_out)
         return eps, sig * (1.0 + weight * (params.crack.K0 / K0_BASE - 1.0) ** power)
     return forward
-
-
-K0_BASE = 2.8e5  # [Pa m^0.5] the v3 set's K0, the data's truth
 
 
 def test_a_single_weak_parameter_is_reported_undetermined(tmp_path: Path,

@@ -18,6 +18,10 @@ from numba import njit
 from pbxmat.kernel_cache import internal
 from pbxmat.material.tensors import double_dot
 
+#: the five element moduli [Pa] or rates [1/s]: a tuple in the kernels (``MaterialConstants``
+#: holds no array, docs/model.md "Compiled kernels"), an array from Python
+Moduli = np.ndarray | tuple[float, ...]
+
 
 @internal
 def crack_compliance(c: float, a_cr: float) -> float:
@@ -33,7 +37,7 @@ def damage(c: float, a_cr: float) -> float:
 
 
 @internal(inline=True)
-def total_modulus(G_n: np.ndarray | tuple[float, ...]) -> float:
+def total_modulus(G_n: Moduli) -> float:
     """sum(G_n) [Pa] of the five element moduli, added in order from 0 (``ndarray.sum``'s
     arithmetic, for an array or a tuple)."""
     G = 0.0
@@ -44,7 +48,7 @@ def total_modulus(G_n: np.ndarray | tuple[float, ...]) -> float:
 
 @internal
 def deviatoric_stress_rate(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot: float,
-                           G_n: np.ndarray, r_n: np.ndarray, a_cr: float,
+                           G_n: Moduli, r_n: Moduli, a_cr: float,
                            s_dot: np.ndarray, growth: np.ndarray) -> float:
     """The rate of the total deviatoric stress alone, into ``s_dot`` (6,) [Pa/s].
 
@@ -67,7 +71,7 @@ def deviatoric_stress_rate(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot:
 
 @njit(cache=True)
 def maxwell_rates(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot: float,
-                  G_n: np.ndarray, r_n: np.ndarray, a_cr: float, s_n_dot: np.ndarray,
+                  G_n: Moduli, r_n: Moduli, a_cr: float, s_n_dot: np.ndarray,
                   s_dot: np.ndarray) -> None:
     """Rates of the Maxwell element stresses and of their sum.
 
@@ -92,7 +96,7 @@ def maxwell_rates(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot: float,
 
 
 @njit(cache=True)
-def viscous_heating(s_n: np.ndarray, G_n: np.ndarray, r_n: np.ndarray) -> float:
+def viscous_heating(s_n: np.ndarray, G_n: Moduli, r_n: Moduli) -> float:
     """W_ve = sum_n r_n s_n:s_n / (2 G_n) [W/m^3], >= 0."""
     total = 0.0
     for n in range(5):
