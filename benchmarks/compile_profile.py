@@ -11,6 +11,8 @@ with the CPU time of the process (``time.process_time``: what a shared machine d
 2. **libraries**: per LLVM library (one per compiled kernel and type), the CPU time of its final
    optimisation (with the libraries it links) and of its machine code, its defined functions
    and the size of its IR; the sum of the sizes against the largest shows what linking repeats;
+   and how many libraries hold numba's string formatting (the shape message of an array
+   assigned to a slice, which pbxmat.array_copy avoids);
 3. **stages**: typing, lowering, numba's Python wrappers, per-function and final optimisation,
    code generation, cache writes.
 
@@ -38,6 +40,7 @@ _KERNELS: list[tuple[str, str, float]] = []
 _STAGES: dict[str, float] = collections.defaultdict(float)
 _STAGE_STACK: list[float] = []
 _LIBRARIES: list[tuple[str, float, float, int, int]] = []
+_STRING_LIBRARIES: list[str] = []
 
 
 def _listen() -> None:
@@ -95,6 +98,8 @@ def _instrument() -> None:
         module = self._final_module
         self._profile_functions = sum(not f.is_declaration for f in module.functions)
         self._profile_size = len(str(module))
+        self._profile_strings = any("unicode" in f.name for f in module.functions
+                                    if not f.is_declaration)
 
     def finalise_final(self: Any) -> None:
         start = time.process_time()
@@ -103,6 +108,8 @@ def _instrument() -> None:
         _LIBRARIES.append((self.name, getattr(self, "_profile_optimise", 0.0), spent,
                            getattr(self, "_profile_functions", 0),
                            getattr(self, "_profile_size", 0)))
+        if getattr(self, "_profile_strings", False) and "pbxmat" in self.name:
+            _STRING_LIBRARIES.append(self.name)
 
     library._optimize_final_module, library._finalize_final_module = optimise_final, \
         finalise_final
@@ -149,6 +156,9 @@ def profile(cells: int, velocity: float, top: int) -> None:
             _LIBRARIES, key=lambda lib: -(lib[1] + lib[2]))[:top]:
         print(f"  {optimise:5.2f} s optimise  {codegen:5.2f} s codegen  {functions:4d} functions"
               f"  {text / 1e3:6.0f} kB  {name[:80]}")
+    print(f"libraries with numba's string formatting (an array assigned to a slice: "
+          f"use pbxmat.array_copy): {len(_STRING_LIBRARIES)}"
+          + (f", e.g. {_STRING_LIBRARIES[0][:60]}" if _STRING_LIBRARIES else ""))
     print("\nstages (CPU, exclusive):")
     for label, spent in sorted(_STAGES.items(), key=lambda kv: -kv[1]):
         print(f"  {spent:6.2f} s  {label}")

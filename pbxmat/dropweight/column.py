@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from pbxmat.array_copy import copy_vector
 from pbxmat.dropweight.apparatus import Apparatus
 from pbxmat.dropweight.chain import (
     Chain,
@@ -282,8 +283,8 @@ def _record(cs: ColumnSetup, c: Chain, pts: Points, st: ColumnState, time: float
     st.s_time[k] = time
     E_sleeve = 0.0
     for j in range(n):
-        st.s_sigma[k, j] = pts.sigma[j]
-        st.s_eps[k, j] = pts.eps[j]
+        copy_vector(st.s_sigma[k, j], pts.sigma[j])
+        copy_vector(st.s_eps[k, j], pts.eps[j])
         p_w = _sleeve_pressure(cs, pts.eps[j, 0])
         st.s_p_w[k, j] = p_w
         E_sleeve += p_w * p_w

@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from pbxmat.array_copy import copy_vector
 from pbxmat.kernel_cache import internal
 from pbxmat.kernel_status import NON_FINITE, OK, SINGULAR
 from pbxmat.linalg import invert, solve_linear
@@ -226,10 +227,10 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
         for i in range(n):
             if substeps_needed(m, p.terms[i], dt) <= 1:
                 continue
-            y[:] = p.y[i]
-            sig[:] = p.sigma[i]
-            eps[:] = p.eps[i]
-            Dc[:] = p.D[i]
+            copy_vector(y, p.y[i])
+            copy_vector(sig, p.sigma[i])
+            copy_vector(eps, p.eps[i])
+            copy_vector(Dc, p.D[i])
             start = eps[2]
             work[i] = 0.0
             diss[i] = 0.0
@@ -244,11 +245,12 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
                                             s1[i], terms1[i], d_i)
                 p.count[IMPLICIT] += implicit
                 work[i] += w_j
-                diss[i] += d_i
-                y[:] = y1[i]
-                sig[:] = s1[i]
-                eps[:] = y1[i, S_STRAIN:S_STRAIN + 6]
-                Dc[:] = D1[i]
+                for q in range(3):
+                    diss[i, q] += d_i[q]
+                copy_vector(y, y1[i])
+                copy_vector(sig, s1[i])
+                copy_vector(eps, y1[i, S_STRAIN:S_STRAIN + 6])
+                copy_vector(Dc, D1[i])
     commit_update(p, y1, s1, D1, info1, terms1, time)
 
 

@@ -31,6 +31,7 @@ import numpy as np
 import sksundae as sun
 from numba import njit
 
+from pbxmat.array_copy import copy_vector
 from pbxmat.errors import InputError, SolverError
 from pbxmat.hotspot.forcing import PiecewiseForcing
 from pbxmat.hotspot.kinetics import MELT_WIDTH_K, enthalpy, temperature, temperature_of
@@ -171,10 +172,10 @@ def forcing_at(src: Source, time: float, out: np.ndarray) -> None:
     t = src.t
     n = t.size
     if time <= t[0]:
-        out[:] = src.values[0]
+        copy_vector(out, src.values[0])
         return
     if time >= t[n - 1]:
-        out[:] = src.values[n - 1]
+        copy_vector(out, src.values[n - 1])
         return
     i = np.searchsorted(t, time, side="right") - 1
     tau = time - t[i]
@@ -249,7 +250,7 @@ def heat_rhs(time: float, state: np.ndarray, out: np.ndarray, hk: HeatKernel,
     r_in3 = source_power(src, hk, time, power)
     g = np.empty(n - 1)
     if hk.geometry == SLAB:
-        g[:] = hk.conductance
+        copy_vector(g, hk.conductance)
     else:
         rf = np.empty(n + 1)
         face_radii(hk, r_in3, rf)

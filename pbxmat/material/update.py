@@ -66,6 +66,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from pbxmat.array_copy import copy_matrix, copy_vector
 from pbxmat.errors import SolverError
 from pbxmat.kernel_cache import internal
 from pbxmat.kernel_status import NON_FINITE, NOT_CONVERGED, SINGULAR, TOO_STIFF
@@ -236,7 +237,7 @@ def all_finite(x: np.ndarray) -> bool:
 def rates_from_terms(m: Material, y: np.ndarray, terms: np.ndarray, D: np.ndarray,
                      info1: np.ndarray, ydot: np.ndarray) -> None:
     """The rates info info1 and the state rate ydot of the state y at D from its state terms."""
-    info1[:] = terms
+    copy_vector(info1, terms)
     rates_of(m, y, info1, D, ydot)
 
 
@@ -265,7 +266,7 @@ def _step_at(m: Material, y: np.ndarray, D: np.ndarray, dt: float, base: np.ndar
     (the matrix plastic strain rate q [1/s] along a given flow direction): info1, ydot, the end
     state y1 and its terms terms1; returns ln(1 + eps_p_dot(y1) / eps_dot0) - ln(1 + q /
     eps_dot0), which decreases in q and vanishes at the backward-Euler rate."""
-    info1[:] = base
+    copy_vector(info1, base)
     for j in range(PLASTIC_SLOTS.size):
         info1[PLASTIC_SLOTS[j]] = q * direction[j]
     rates_of(m, y, info1, D, ydot)
@@ -424,7 +425,7 @@ def substeps_needed(m: Material, terms: np.ndarray, dt: float) -> int:
     return max(1, math.ceil(min(rate * dt / STIFFNESS_LIMIT, 1e15)))
 
 
-@njit(cache=True)
+@internal(inline=True)
 def fail(pts: Points, code: int, point: int, time: float) -> None:
     """Record a failure (code of ``pbxmat.kernel_status``, point, time [s]) in pts.err."""
     pts.err[0] = code
@@ -463,12 +464,12 @@ def commit_update(pts: Points, y1: np.ndarray, s1: np.ndarray, D1: np.ndarray,
         if not (all_finite(s1[i]) and all_finite(y1[i])):
             fail(pts, NON_FINITE, i, time)
             return False
-    pts.y[:] = y1
-    pts.sigma[:] = s1
-    pts.eps[:] = y1[:, S_STRAIN:S_STRAIN + 6]
-    pts.D[:] = D1
-    pts.info[:] = info1
-    pts.terms[:] = terms1
+    copy_matrix(pts.y, y1)
+    copy_matrix(pts.sigma, s1)
+    copy_matrix(pts.eps, y1[:, S_STRAIN:S_STRAIN + 6])
+    copy_matrix(pts.D, D1)
+    copy_matrix(pts.info, info1)
+    copy_matrix(pts.terms, terms1)
     pts.count[INFO_CURRENT] = 0
     pts.count[INFO_VERSION] += 1
     return True
@@ -480,9 +481,9 @@ def start_points(m: Material, pts: Points) -> None:
     """State terms, stress, strain and rates info (at pts.D) of the initial states."""
     for i in range(pts.y.shape[0]):
         terms_of(m, pts.y[i], pts.terms[i])
-        pts.sigma[i] = pts.terms[i, I_STRESS:I_STRESS + 6]
-        pts.eps[i] = pts.y[i, S_STRAIN:S_STRAIN + 6]
-        pts.info[i] = pts.terms[i]
+        copy_vector(pts.sigma[i], pts.terms[i, I_STRESS:I_STRESS + 6])
+        copy_vector(pts.eps[i], pts.y[i, S_STRAIN:S_STRAIN + 6])
+        copy_vector(pts.info[i], pts.terms[i])
         stress_rate_of(m, pts.y[i], pts.info[i], pts.D[i])
     pts.count[INFO_CURRENT] = 1
 
@@ -511,9 +512,9 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
                                             y1[i], s1[i], terms1[i], diss[i])
             pts.count[IMPLICIT] += implicit
             continue
-        y[:] = pts.y[i]
-        sig[:] = pts.sigma[i]
-        terms[:] = pts.terms[i]
+        copy_vector(y, pts.y[i])
+        copy_vector(sig, pts.sigma[i])
+        copy_vector(terms, pts.terms[i])
         work[i] = 0.0
         diss[i] = 0.0
         for _ in range(k):
@@ -522,10 +523,11 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
                                         terms1[i], d_i)
             pts.count[IMPLICIT] += implicit
             work[i] += w_j
-            diss[i] += d_i
-            y[:] = y1[i]
-            sig[:] = s1[i]
-            terms[:] = terms1[i]
+            for q in range(3):
+                diss[i, q] += d_i[q]
+            copy_vector(y, y1[i])
+            copy_vector(sig, s1[i])
+            copy_vector(terms, terms1[i])
     commit_update(pts, y1, s1, D, info1, terms1, time)
 
 
@@ -544,7 +546,7 @@ def open_macro(m: Material, pts: Points, dt: float, every: int) -> bool:
                 # update keeps the last update's rates, its plastic flow backward Euler, as
                 # its predictor
                 continue
-            pts.info[i] = pts.terms[i]
+            copy_vector(pts.info[i], pts.terms[i])
             stress_rate_of(m, pts.y[i], pts.info[i], pts.D[i])
         pts.count[INFO_CURRENT] = 1
         pts.count[INFO_VERSION] += 1
@@ -567,7 +569,7 @@ def open_macro(m: Material, pts: Points, dt: float, every: int) -> bool:
         pts.m_diss[i, 0] = pts.info[i, I_WVE]
         pts.m_diss[i, 1] = pts.info[i, I_WP]
         pts.m_diss[i, 2] = pts.info[i, I_WCR]
-    pts.m_eps[:] = pts.eps
+    copy_matrix(pts.m_eps, pts.eps)
     pts.count[MACRO_OPEN] = 1
     pts.count[MACRO_K] = k
     pts.count[MACRO_STEPS] = 0
@@ -591,9 +593,9 @@ def _close_macro(m: Material, pts: Points, time: float) -> None:
         y, terms, info = pts.y[i], pts.terms[i], pts.info[i]
         for k in range(6):
             D_mean[k] = (pts.eps[i, k] - pts.m_eps[i, k]) / elapsed
-        scratch[:] = terms
+        copy_vector(scratch, terms)
         rates_of(m, y, scratch, D_mean, ydot)
-        y0[:] = y
+        copy_vector(y0, y)
         for k in range(STATE_SIZE):
             y[k] += elapsed * ydot[k]
         terms_of(m, y, terms)
@@ -609,7 +611,7 @@ def _close_macro(m: Material, pts: Points, time: float) -> None:
             return
         for k in range(6):
             pts.eps[i, k] = y[S_STRAIN + k]
-        info[:] = terms
+        copy_vector(info, terms)
         stress_rate_of(m, y, info, pts.D[i])
     pts.count[INFO_CURRENT] = 1
     pts.count[INFO_VERSION] += 1

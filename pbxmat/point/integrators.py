@@ -38,6 +38,7 @@ import numpy as np
 import sksundae as sun
 from numba import njit
 
+from pbxmat.array_copy import copy_vector
 from pbxmat.errors import InputError, SolverError
 from pbxmat.kernel_cache import cvode_state, internal, specialised
 from pbxmat.kernel_status import OK
@@ -150,7 +151,7 @@ def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.n
     # are compiled once instead of once more for read-only ones
     yi = np.empty(size)
     for i in range(D.shape[0]):
-        yi[:] = y[i * size:(i + 1) * size]
+        copy_vector(yi, y[i * size:(i + 1) * size])
         if range_violation(yi, f_c_slack) >= 0:
             yp[i * size:(i + 1) * size] = np.nan
             continue
@@ -209,7 +210,7 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
                     h = -h
                     yj[j] = yi[j] + h
             _traction_targets(yj, g[i], g_dot[i], traction[i], K.a_cr, gi, gdi)
-            Dj[:] = D[i]
+            copy_vector(Dj, D[i])
             status, comp, _, r, rel = solve_point(yj, Dj, A[i], B[i], gdi, gi, drift_time,
                                                   burning[i], K, info, F0 if j < 0 else F)
             if status:
