@@ -1,13 +1,14 @@
 """Copies between arrays inside the compiled kernels, without numba's slice assignment.
 
-``dst[:] = src`` (or ``dst[i] = row``) with an array on the right is numba's slice assignment,
-whose shape check formats the two shapes into its error message at run time: every kernel that
-assigns an array to a slice therefore compiles numba's string machinery (str of an integer,
-concatenation, join) into its library, where the final optimisation and the machine code
-generation repeat it once per library that links it (1.6 MB of the 14.4 MB of LLVM IR of a cold
-evaluation's kernels, in 18 libraries; docs/model.md "Compiled kernels").  These copies check
-the shapes with a constant message instead and copy element by element: the same values, bit for
-bit, at no cost in the running code.
+``dst[:] = src`` (or ``dst[i] = row``, or ``dst[i] += row``, which numba ends with the same
+assignment) with an array on the right is numba's slice assignment, whose shape check formats
+the two shapes into its error message at run time: every kernel that assigns an array to a
+slice therefore compiles numba's string machinery (str of an integer, concatenation, join) into
+its library, where the final optimisation and the machine code generation repeat it once per
+library that links it (1.6 MB of the 14.4 MB of LLVM IR of a cold evaluation's kernels, in 18
+libraries; docs/model.md "Compiled kernels").  These copies check the shapes with a constant
+message instead and copy element by element: the same values, bit for bit, at no measurable
+cost in the running code (one evaluation 1.117 against 1.116 s).
 """
 
 from __future__ import annotations
