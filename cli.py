@@ -428,7 +428,7 @@ def _calibrate_to_targets(run: RunDirectory, targets_file: str, levers_file: str
     settings.check()
     scheduler = check_scheduler(scheduler)
     workers = usable_workers(workers, scheduler)
-    load = functools.partial(load_kernels, params)  # before the pool forks
+    load = functools.partial(load_kernels, params, stream=sys.stderr)  # before the pool forks
     with open_executor(scheduler, workers, prepare=load, journal=run.journal) as executor:
         result = calibrate_to_targets(targets, box, params, executor, settings,
                                       stream=sys.stderr)
@@ -516,10 +516,13 @@ def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, d
     docs/rz.md)."""
     from pbxmat.dropweight import ElasticTablet, run_dropweight, write_outputs
     from pbxmat.dropweight.run import summary_text
+    from pbxmat.dropweight.warm_up import compile_kernels
     from pbxmat.output import dumps
 
     settings = model_settings(model, cells, element_size)
     params = load_parameters(params_file, overrides)
+    if model == "column" and not elastic:
+        compile_kernels(params, sys.stderr)  # on a cold cache, in two processes
     result = run_dropweight(params, velocity, model=model, cells=settings.get("cells"),
                             element_size=settings.get("element_size_m"), duration=duration,
                             tablet=ElasticTablet(params) if elastic else None,
@@ -655,7 +658,7 @@ def critical_velocity_cmd(low: float, high: float, tol: float, cells: int, durat
     workers = usable_workers(workers, scheduler)
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
                                                     **_evaluator_settings(settings))
-    load = functools.partial(load_kernels, params, settings["model"])  # before the fork
+    load = functools.partial(load_kernels, params, settings["model"], sys.stderr)  # before the fork
     with open_executor(scheduler, workers, prepare=load,
                        journal=None if run is None else run.journal) as executor:
         result = critical_velocity(evaluator, low, high, tol, params.apparatus.M_hammer,
@@ -710,7 +713,7 @@ def sweep_cmd(velocities: str, cells: int, duration: float, model: str,
     evaluator = DropWeightEvaluator.from_parameters(params, cells=cells, duration_s=duration,
                                                     pressure_jump=True,
                                                     **_evaluator_settings(settings))
-    load = functools.partial(load_kernels, params, settings["model"])  # before the fork
+    load = functools.partial(load_kernels, params, settings["model"], sys.stderr)  # before the fork
     with open_executor(scheduler, workers, prepare=load, journal=run.journal) as executor:
         result = sweep(speeds, evaluator.run, params, executor=executor)
     summary = {**result.as_summary(), **settings, "duration_s": duration}
@@ -813,7 +816,7 @@ def sensitivity_cmd(vary_texts: tuple[str, ...], ranges_file: str | None, method
     check_samples(plan, params)
     scheduler = check_scheduler(scheduler)
     workers = usable_workers(workers, scheduler)
-    load = functools.partial(load_kernels, params)  # before the pool forks
+    load = functools.partial(load_kernels, params, stream=sys.stderr)  # before the pool forks
     with open_executor(scheduler, workers, prepare=load, journal=run.journal) as executor:
         result = run_study(plan, measure, params, executor, stream=sys.stderr)
         used = executor.workers
@@ -913,7 +916,7 @@ def campaign_cmd(design: str, shots: int, start: str | None, step: float | None,
     workers = usable_workers(workers, scheduler)
     evaluate = ShotEvaluator(params, cells=cells, duration_s=duration, g=G,
                              **_evaluator_settings(settings))
-    load = functools.partial(load_kernels, params, settings["model"])  # before the fork
+    load = functools.partial(load_kernels, params, settings["model"], sys.stderr)  # before the fork
     with open_executor(scheduler, workers, prepare=load, journal=run.journal) as executor, \
             tqdm(total=replicates * shots, desc="campaign", unit="shot", file=sys.stderr) as bar:
         campaign = run_campaign(plan, evaluate, scatter, shots=shots, seed=seed,

@@ -17,7 +17,11 @@ What is measured (wall time, ``time.perf_counter``):
    then a second fresh process on the same, now warm, cache (import, first evaluation = cache
    load + run).  The import row times the modules
    an evaluation needs (``criteria.dropweight``, ``pbxmat.dropweight.run``,
-   ``pbxmat.point.driver``, ``pbxmat.parameters``).
+   ``pbxmat.point.driver``, ``pbxmat.parameters``).  Then the first run of a command: a third
+   fresh process on another empty cache runs ``pbxmat.dropweight.run.load_kernels``, what the
+   commands run before their pools fork (this checkout compiles in two processes there on a
+   machine with two cores, ``pbxmat.dropweight.warm_up``; the CPU row is the first process's
+   only), and one evaluation after it.
 
 How: both environments run the SAME timing code, ``benchmarks/evaluation_worker.py``, in
 long-lived worker processes (the new one under this interpreter, the baseline under
@@ -165,6 +169,18 @@ def _compile_once(env: Environment, velocity: float, duration_s: float,
     return out
 
 
+def _load_kernels_once(env: Environment, velocity: float, duration_s: float,
+                       cache: str) -> dict[str, float]:
+    """The commands' first run: ``load_kernels`` in a fresh process of ``env`` on the empty
+    cache directory ``cache`` (this checkout: two processes on a machine with two cores), then
+    one evaluation."""
+    with Worker(env.with_env(NUMBA_CACHE_DIR=cache)) as cold:
+        load = cold.load_kernels()
+        after = cold.evaluate(velocity, REFERENCE_CELLS, duration_s)
+    return {"load_kernels": load["load_kernels_s"], "load_kernels_cpu": load["load_kernels_cpu"],
+            "after_load": after["total"]}
+
+
 def compile_table(envs: dict[str, Environment], velocity: float, duration_s: float,
                   repeat: int) -> pd.DataFrame:
     """Cold then warm numba cache in fresh processes (see the module docstring, item 3), each
@@ -178,6 +194,10 @@ def compile_table(envs: dict[str, Environment], velocity: float, duration_s: flo
                 runs[name].append(_compile_once(env, velocity, duration_s, cache))
                 print(f"  {name}: compile {runs[name][-1]['compile']:.1f} s wall, "
                       f"{runs[name][-1]['compile_cpu']:.1f} s CPU", flush=True)
+            with tempfile.TemporaryDirectory(prefix="pbxmat-numba-cold-") as cache:
+                runs[name][-1].update(_load_kernels_once(env, velocity, duration_s, cache))
+                print(f"  {name}: load_kernels on a cold cache "
+                      f"{runs[name][-1]['load_kernels']:.1f} s wall", flush=True)
     labels = [
         ("start_cold", "process start to ready (interpreter, imports), cold cache"),
         ("import_cold", "import of the evaluation's modules, cold cache"),
@@ -189,6 +209,10 @@ def compile_table(envs: dict[str, Environment], velocity: float, duration_s: flo
         ("compile", "compile: cold first - second evaluation"),
         ("compile_cpu", "compile, CPU time of the process: cold first - second evaluation"),
         ("load", "cache load: warm first - second evaluation"),
+        ("load_kernels", "first run of a command: load_kernels, cold cache (this checkout: "
+                         "two processes)"),
+        ("load_kernels_cpu", "  its CPU time in the first process"),
+        ("after_load", "  the evaluation after it"),
     ]
     rows = []
     for key, label in labels:

@@ -147,6 +147,13 @@ class Worker:
         self.process.stdin.flush()
         return self._answer()
 
+    def load_kernels(self) -> dict[str, Any]:
+        """Wall and CPU time [s] of ``pbxmat.dropweight.run.load_kernels`` (the commands' load
+        of the kernels before their pools fork; see evaluation_worker.py)."""
+        self.process.stdin.write(json.dumps({"load_kernels": True}) + "\n")
+        self.process.stdin.flush()
+        return self._answer()
+
     def close(self) -> None:
         self.process.stdin.close()
         self.process.wait()

@@ -25,6 +25,10 @@ on its original stdout (the libraries' own output, C-level included, goes to std
     {"import_s": ..., "root": "..."}                                  on start
     {"velocity": 4.5, "cells": 40, "duration_s": 3e-4}  ->  {"total": ..., "column": ..., ...,
                                                              "column_steps": ..., "outcome": ...}
+    {"load_kernels": true}  ->  {"load_kernels_s": ..., "load_kernels_cpu": ...}
+
+(``pbxmat.dropweight.run.load_kernels``: what the commands run before their pools fork, the
+first run's compile on a cold cache.)
 
 Wall times [s] by ``time.perf_counter``.  Run it from a neutral directory so that the current
 directory does not shadow the package of the environment.
@@ -101,6 +105,12 @@ def main() -> None:
     answers.write(json.dumps({"import_s": import_s, "root": root}) + "\n")
     for line in sys.stdin:
         request = json.loads(line)
+        if request.get("load_kernels"):
+            start, cpu = time.perf_counter(), time.process_time()
+            pbxmat.dropweight.run.load_kernels(params)
+            answers.write(json.dumps({"load_kernels_s": time.perf_counter() - start,
+                                      "load_kernels_cpu": time.process_time() - cpu}) + "\n")
+            continue
         evaluator = criteria.dropweight.DropWeightEvaluator.from_parameters(
             params, cells=int(request["cells"]), duration_s=float(request["duration_s"]))
         watch.reset()

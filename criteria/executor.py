@@ -46,6 +46,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from pbxmat.cores import usable_cores
 from pbxmat.errors import InputError, RunInterrupted, SolverError
 
 if TYPE_CHECKING:
@@ -54,15 +55,6 @@ if TYPE_CHECKING:
 LOCAL_DASK = "local-dask"
 #: seconds a connection to a Dask scheduler may take before the address counts as unreachable
 DASK_CONNECT_TIMEOUT_S = 10.0
-
-
-def usable_cores() -> int:
-    """The number of CPU cores this process may run on (its affinity mask where the platform
-    has one)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - macOS, Windows
-        return os.cpu_count() or 1
 
 
 def check_workers(workers: int, scheduler: str | None = None) -> tuple[int, str | None]:

@@ -21,7 +21,9 @@ missing: that kernel compiles again and its files are rewritten, with one notice
 prunes the directories of other source versions that have not been used for a day
 (:func:`prune`), keeping the few most recently used ones (other checkouts on the same machine).
 ``pbxmat cache --info`` and ``--clear`` show and remove the cache (:func:`cache_info`,
-:func:`clear`).
+:func:`clear`).  A ``loaded-<name>`` file in a directory records that a set of kernels (the
+column model's: ``pbxmat.dropweight.warm_up``) was compiled into it (:func:`record_loaded`,
+:func:`was_loaded`).
 
 What a cold start compiles (:func:`internal`).  numba compiles every kernel a kernel calls as a
 library of its own, with that callee's whole call tree linked in, optimised and turned into
@@ -59,6 +61,9 @@ import numpy as np
 PREFIX = "kernels-"
 #: touched by every process that uses a cache directory: its last use
 STAMP = "last-used"
+#: prefix of the files that record that a set of kernels was loaded from a cache directory
+#: (:func:`record_loaded`)
+LOADED = "loaded-"
 #: cache directories of other source versions kept beside the current one, however old
 KEEP_OTHER = 3
 #: a directory used within this time is never pruned: another process may be loading it [s]
@@ -272,6 +277,27 @@ def configure() -> Path:
             f"{fallback} for this run (about a minute)")
     os.environ[FALLBACK_VARIABLE] = str(fallback)
     return _use(fallback / f"{PREFIX}{source_hash()}")
+
+
+def _current() -> Path:
+    import numba
+
+    return Path(numba.config.CACHE_DIR)
+
+
+def was_loaded(name: str) -> bool:
+    """Whether a process recorded (:func:`record_loaded`) that it loaded the kernels ``name``
+    (e.g. "column") from this source's cache directory: False on a new or cleared cache."""
+    return (_current() / f"{LOADED}{name}").exists()
+
+
+def record_loaded(name: str) -> None:
+    """Record in this source's cache directory that the kernels ``name`` are in it (a process
+    loaded them); a directory that cannot be written keeps no record."""
+    try:
+        (_current() / f"{LOADED}{name}").touch()
+    except OSError:
+        pass
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,7 @@ from pbxmat.dropweight.tablet import (
     tablet_step,
 )
 from pbxmat.errors import InputError, SolverError
-from pbxmat.kernel_cache import internal
+from pbxmat.kernel_cache import internal, specialised
 from pbxmat.kernel_status import FRICTION_FAILED, SAMPLES_FULL
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
@@ -424,6 +424,83 @@ def _cell_histories(st: ColumnState, k: int, z0_cells: Array) -> dict[str, Array
     return {key: np.ascontiguousarray(fields[key]) for key in CELL_FIELDS}
 
 
+def _tablet(params: Parameters, app: Apparatus, model: ElasticTablet | None, cells: int,
+            material_every: int, one_pass: bool) -> tuple[TabletSetup, TabletState]:
+    """The tablet's constants and arrays of a column run, before ``tablet_start``."""
+    setup = TabletSetup(material=make_material(params, model), kR=app.k_sleeve * app.R_tab,
+                        gap_strain=params.apparatus.clearance / app.R_tab,
+                        material_every=material_every, one_pass=one_pass)
+    y0 = MaterialModel(params).initial_state(cells) if model is None else \
+        np.zeros((cells, STATE_SIZE))
+    return setup, new_tablet(y0)
+
+
+def _time_loop(params: Parameters, app: Apparatus, cells: int, duration: float, cfl: float,
+               sample_interval: float, rigid_pillars: bool, pillar_cells: int | None,
+               c_tab0: float) -> tuple[ColumnSetup, Chain, ColumnState]:
+    """The time loop's constants, chain and state of a column run whose tablet starts with the
+    wave speed c_tab0 [m/s] (the arguments of ``simulate_column``, checked there)."""
+    rho = float(params.elastic.rho0)
+    fr = params.friction
+    h = app.H_tab / cells
+    c_st = app.steel_bar_speed
+    if rigid_pillars:
+        n_p = 0
+    elif pillar_cells is not None:
+        n_p = int(pillar_cells)
+    else:
+        n_p = max(1, math.ceil(app.H_pillar / (h * c_st / c_tab0)))
+    chain = new_chain(app.M_hammer, app.rho_st, app.E_st, app.H_pillar, app.area, rho,
+                      app.H_tab, cells, n_p)
+    side = 2.0 * math.pi * app.R_tab * h
+    trib = np.full(cells + 1, side)
+    trib[[0, -1]] *= 0.5
+    cs = ColumnSetup(duration=float(duration), cfl=float(cfl),
+                     sample_interval=float(sample_interval), h=h, rho_tab=rho,
+                     dt_limit_steel=(app.H_pillar / n_p / c_st) if n_p else math.inf,
+                     V_cell=app.area * h, side=side, trib=trib, v_ref=fr.v_ref,
+                     mu_wall=fr.mu_wall, mu_face=fr.mu_face, m_f=fr.m_f,
+                     alpha_p=params.plasticity.alpha_p, k_s=app.k_sleeve, R_tab=app.R_tab,
+                     clearance=params.apparatus.clearance)
+    # samples: one per interval, and a margin for steps longer than the interval (the step
+    # is at most cfl h / c_tab; the wave speed can fall to about half its initial value)
+    samples = int(duration / sample_interval) + 3 + int(4.0 * cfl * h / c_tab0 / sample_interval)
+    return cs, chain, _new_state(chain, cells, samples)
+
+
+#: tablet cells of the example arguments of the compile-only entries (the kernels' argument
+#: types do not depend on the number)
+_EXAMPLE_CELLS = 4
+
+
+def _example_arguments(params: Parameters) -> tuple[TabletSetup, TabletState, ColumnSetup,
+                                                    Chain, ColumnState]:
+    """Arguments of the column's kernels of the types ``simulate_column`` passes them (the PBX
+    tablet; the wave speed, which only sizes the arrays, the steel's)."""
+    app = Apparatus.from_params(params)
+    setup, tab = _tablet(params, app, None, _EXAMPLE_CELLS, MATERIAL_EVERY, True)
+    cs, chain, st = _time_loop(params, app, _EXAMPLE_CELLS, 10e-6, 0.8, COLUMN_SAMPLE_INTERVAL,
+                               False, None, app.steel_bar_speed)
+    return setup, tab, cs, chain, st
+
+
+def compile_start(params: Parameters) -> None:
+    """Compile (or load from the kernel cache) the kernels that start a column run,
+    ``tablet_start`` and ``start_column``, for the argument types ``simulate_column`` passes
+    them, without running them (``pbxmat.dropweight.warm_up``)."""
+    setup, tab, cs, chain, st = _example_arguments(params)
+    specialised(tablet_start, setup, tab)
+    specialised(start_column, cs, chain, setup, tab, st, 1.0)
+
+
+def compile_time_loop(params: Parameters) -> None:
+    """Compile (or load from the kernel cache) the column's time loop ``advance_column`` for
+    the argument types ``simulate_column`` passes it, without running it or the tablet's
+    kernels (``pbxmat.dropweight.warm_up``)."""
+    setup, tab, cs, chain, st = _example_arguments(params)
+    specialised(advance_column, cs, chain, setup, tab, st, 1.0)
+
+
 def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | None = None, *,
                     cells: int = 40, duration: float = 300e-6, rigid_pillars: bool = False,
                     cfl: float = 0.8, sample_interval: float = COLUMN_SAMPLE_INTERVAL,
@@ -488,46 +565,16 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
     if not (isinstance(material_every, (int, np.integer)) and 1 <= material_every <= 64):
         raise InputError(f"material_every = {material_every!r}: allowed 1 <= material_every <= 64 "
                          "(integer)")
+    if not rigid_pillars and pillar_cells is not None and not (
+            isinstance(pillar_cells, (int, np.integer)) and 1 <= pillar_cells <= 2000):
+        raise InputError(f"pillar_cells = {pillar_cells!r}: allowed 1 <= pillar_cells <= 2000")
     app = Apparatus.from_params(params)
-    rho = float(params.elastic.rho0)
-    fr = params.friction
-    k_s = app.k_sleeve
-    kR = k_s * app.R_tab
     cells = int(cells)
-    h = app.H_tab / cells
-    setup = TabletSetup(material=make_material(params, model), kR=kR,
-                        gap_strain=params.apparatus.clearance / app.R_tab,
-                        material_every=int(material_every), one_pass=bool(one_pass))
-    y0 = MaterialModel(params).initial_state(cells) if model is None else \
-        np.zeros((cells, STATE_SIZE))
-    tab = new_tablet(y0)
+    setup, tab = _tablet(params, app, model, cells, int(material_every), bool(one_pass))
     tablet_start(setup, tab)
-    c_st = app.steel_bar_speed
-    c_tab0 = math.sqrt(float(np.max(tab.points.info[:, I_WAVE])) / rho)
-    if rigid_pillars:
-        n_p = 0
-    elif pillar_cells is not None:
-        if not (isinstance(pillar_cells, (int, np.integer)) and 1 <= pillar_cells <= 2000):
-            raise InputError(f"pillar_cells = {pillar_cells!r}: allowed 1 <= pillar_cells <= 2000")
-        n_p = int(pillar_cells)
-    else:
-        n_p = max(1, math.ceil(app.H_pillar / (h * c_st / c_tab0)))
-    chain = new_chain(app.M_hammer, app.rho_st, app.E_st, app.H_pillar, app.area, rho,
-                      app.H_tab, cells, n_p)
-    side = 2.0 * math.pi * app.R_tab * h
-    trib = np.full(cells + 1, side)
-    trib[[0, -1]] *= 0.5
-    cs = ColumnSetup(duration=float(duration), cfl=float(cfl),
-                     sample_interval=float(sample_interval), h=h, rho_tab=rho,
-                     dt_limit_steel=(app.H_pillar / n_p / c_st) if n_p else math.inf,
-                     V_cell=app.area * h, side=side, trib=trib, v_ref=fr.v_ref,
-                     mu_wall=fr.mu_wall, mu_face=fr.mu_face, m_f=fr.m_f,
-                     alpha_p=params.plasticity.alpha_p, k_s=k_s, R_tab=app.R_tab,
-                     clearance=params.apparatus.clearance)
-    # samples: one per interval, and a margin for steps longer than the interval (the step
-    # is at most cfl h / c_tab; the wave speed can fall to about half its initial value)
-    samples = int(duration / sample_interval) + 3 + int(4.0 * cfl * h / c_tab0 / sample_interval)
-    st = _new_state(chain, cells, samples)
+    c_tab0 = math.sqrt(float(np.max(tab.points.info[:, I_WAVE])) / float(params.elastic.rho0))
+    cs, chain, st = _time_loop(params, app, cells, duration, cfl, sample_interval,
+                               rigid_pillars, pillar_cells, c_tab0)
     start_column(cs, chain, setup, tab, st, float(velocity))
     stretch = duration / 100.0
     while st.clock[_TIME] < duration and st.clock[_ERR] == 0.0:
@@ -536,8 +583,8 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
             progress(min(float(st.clock[_TIME]), duration))
     _raise_failure(st, tab)
     k = int(st.clock[_SAMPLES])
-    z0_cells = (np.arange(cells) + 0.5) * h
-    z0_nodes = np.arange(cells + 1) * h
+    z0_cells = (np.arange(cells) + 0.5) * cs.h
+    z0_nodes = np.arange(cells + 1) * cs.h
     times = st.s_time[:k].copy()
     force = st.s_force[:k].copy()
     EK = app.impact_energy(velocity)
@@ -552,7 +599,8 @@ def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | 
         contact_time=contact_end(times, force, chain.releases[:chain.n_releases[0]]),
         steps=int(st.clock[_STEPS]), substeps=int(tab.points.count[SUBSTEPS]),
         implicit_steps=int(tab.points.count[IMPLICIT]),
-        material_updates=int(tab.points.count[UPDATES]), pillar_cells=n_p, apparatus=app)
+        material_updates=int(tab.points.count[UPDATES]), pillar_cells=chain.pillar_cells,
+        apparatus=app)
 
 
 def _raise_failure(st: ColumnState, tab: TabletState) -> None:

@@ -262,3 +262,35 @@ def integrate_points(params: Parameters, histories: dict[str, PointHistory],
     t_out = paths[names[0]].time
     return run_points(params, paths, t_out=t_out, rtol=rtol, hotspots=True, walls=walls,
                       **driver_options)
+
+
+#: the compression ramp of :func:`compile_points`, of the size of the first 10 us of an 8 m/s
+#: impact on the shipped set: duration [s], samples, and the final axial strain [-], sleeve
+#: pressure, shear, wall shear [Pa] and side sliding speed [m/s]
+_RAMP_S, _RAMP_SAMPLES = 10e-6, 39
+_RAMP_EPS_ZZ, _RAMP_P_W, _RAMP_TAU, _RAMP_V_Z = -0.015, 7e7, 2e7, 15.0
+
+
+def _ramp_histories() -> dict[str, PointHistory]:
+    """Histories of points A-G along the compression ramp above (the pressure, sigma_zz and
+    von Mises columns, which the driver does not read, proportional to the sleeve's)."""
+    time = np.linspace(0.0, _RAMP_S, _RAMP_SAMPLES)
+    ramp = time / _RAMP_S
+    zero = np.zeros_like(time)
+    histories = {}
+    for name, spec in POINTS.items():
+        shear = _RAMP_TAU * ramp if spec.shear != "none" else zero
+        histories[name] = PointHistory(
+            name=name, spec=spec, time=time, eps_zz=_RAMP_EPS_ZZ * ramp, p_w=_RAMP_P_W * ramp,
+            tau=shear, tau_wall=_RAMP_TAU * ramp if spec.on_wall else zero,
+            v_z=_RAMP_V_Z * ramp if spec.on_wall else zero, pressure=_RAMP_P_W * ramp,
+            sigma_zz=-_RAMP_P_W * ramp, von_mises=_RAMP_P_W * ramp)
+    return histories
+
+
+def compile_points(params: Parameters) -> None:
+    """Compile (or load from the kernel cache) the kernels of the points' integration (the
+    driver's right-hand side and Jacobian, its outputs, the hot spots) for the types a
+    drop-weight evaluation calls them with, by integrating points A-G along a compression ramp
+    (results discarded); needs no drop-weight run (``pbxmat.dropweight.warm_up``)."""
+    integrate_points(params, _ramp_histories(), burn=False)

@@ -26,6 +26,7 @@ from pbxmat.dropweight.points import (
     point_input_table,
 )
 from pbxmat.dropweight.result import DropWeightResult
+from pbxmat.dropweight.warm_up import compile_kernels
 from pbxmat.errors import InputError
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.output import atomic_directory, dumps
@@ -220,13 +221,16 @@ def run_dropweight(params: Parameters, velocity: float, *, model: str = "column"
     return DropWeightRun(result, histories, points, summary)
 
 
-def load_kernels(params: Parameters, model: str = "column") -> None:
+def load_kernels(params: Parameters, model: str = "column", stream: TextIO | None = None) -> None:
     """Load the compiled kernels of ``model`` into this process (compile them, on a cold cache)
     by a tiny drop-weight run at 8 m/s with the points and their hot spots: the column at 4
     cells for 10 us, the r-z model at 1 mm for 2 us.  Processes forked afterwards
     (``criteria.executor.open_executor(prepare=...)``) inherit them instead of loading or
-    compiling them each (docs/model.md, "Compiled kernels")."""
+    compiling them each (docs/model.md, "Compiled kernels").  On a cold cache the column
+    model's kernels compile in two processes first (``pbxmat.dropweight.warm_up``; ``stream``
+    gets its two lines)."""
     if model == "column":
+        compile_kernels(params, stream)
         run_dropweight(params, 8.0, cells=4, duration=10e-6, burn=False)
     else:
         run_dropweight(params, 8.0, model=model, element_size=1e-3, duration=2e-6, burn=False)

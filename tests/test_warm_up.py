@@ -1,0 +1,127 @@
+"""The two-process compile of the column model's kernels (pbxmat.dropweight.warm_up): its parts
+compile exactly the specialisations a drop-weight evaluation calls, so that after it an
+evaluation neither compiles nor loads a kernel; and when it runs."""
+
+from __future__ import annotations
+
+import ast
+import multiprocessing
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numba
+import pytest
+
+from pbxmat import kernel_cache
+from pbxmat.cores import usable_cores
+from pbxmat.dropweight import warm_up
+from pbxmat.parameters import load_parameters
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: counts every kernel a block of code compiles or loads from the disk cache (numba looks in
+#: the cache only for a specialisation this process does not hold)
+COUNTER = """
+import numba.core.caching
+from numba.core import event
+
+reached = []
+load = numba.core.caching.Cache.load_overload
+def counted(self, sig, target_context):
+    reached.append(("load", self._py_func.__qualname__))
+    return load(self, sig, target_context)
+numba.core.caching.Cache.load_overload = counted
+
+class Compiles(event.Listener):
+    def on_start(self, ev):
+        reached.append(("compile", ev.data["dispatcher"].py_func.__qualname__))
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", Compiles())
+"""
+
+#: a short evaluation of the critical-velocity search (its kernels' types do not depend on the
+#: velocity, the cells or the duration)
+EVALUATION = """
+from criteria.dropweight import DropWeightEvaluator
+from pbxmat.parameters import load_parameters
+DropWeightEvaluator.from_parameters(load_parameters(None), duration_s=20e-6)(6.0)
+"""
+
+PARTS = """
+from pbxmat.dropweight.column import compile_start, compile_time_loop
+from pbxmat.dropweight.points import compile_points
+from pbxmat.parameters import load_parameters
+params = load_parameters(None)
+compile_start(params)
+compile_time_loop(params)
+compile_points(params)
+"""
+
+
+def _reached(first: str, then: str, **env: str) -> list[tuple[str, str]]:
+    """The kernels ``then`` compiles or loads in a fresh process after ``first`` ran (this
+    session's kernel cache unless ``env`` sets NUMBA_CACHE_DIR)."""
+    script = first + COUNTER + then + "\nprint(reached)\n"
+    done = subprocess.run([sys.executable, "-c", textwrap.dedent(script)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=900, check=True,
+                          env={**os.environ, **env})
+    return ast.literal_eval(done.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(usable_cores() < 2, reason="the two-process compile needs two cores")
+def test_on_a_cold_cache_the_two_processes_compile_everything_an_evaluation_calls(tmp_path):
+    # the whole first run on an empty cache (about 30 s on two cores): afterwards the
+    # evaluation only loads from the cache what the second process compiled
+    first = ("from pbxmat.dropweight.warm_up import compile_kernels\n"
+             "from pbxmat.parameters import load_parameters\n"
+             "assert compile_kernels(load_parameters(None))\n")
+    reached = _reached(first, EVALUATION, NUMBA_CACHE_DIR=str(tmp_path))
+    assert [name for kind, name in reached if kind == "compile"] == []
+    assert ("load", "advance_column") in reached
+
+
+def test_the_parts_compile_nothing_an_evaluation_does_not_call():
+    assert _reached(EVALUATION, PARTS) == []
+
+
+def test_the_record_of_loaded_kernels_lives_in_the_cache_directory(tmp_path, monkeypatch):
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    assert not kernel_cache.was_loaded("column")
+    kernel_cache.record_loaded("column")
+    assert kernel_cache.was_loaded("column") and not kernel_cache.was_loaded("rz")
+    assert (tmp_path / f"{kernel_cache.LOADED}column").is_file()
+
+
+def test_compile_kernels_runs_only_on_a_cold_cache_with_two_cores(monkeypatch):
+    recorded = []
+    monkeypatch.setattr(warm_up, "record_loaded", recorded.append)
+    params = load_parameters(None)
+    monkeypatch.setattr(warm_up, "was_loaded", lambda name: True)
+    assert not warm_up.compile_kernels(params)
+    monkeypatch.setattr(warm_up, "was_loaded", lambda name: False)
+    monkeypatch.setattr(warm_up, "usable_cores", lambda: 1)
+    assert not warm_up.compile_kernels(params)
+    assert recorded == []
+    monkeypatch.setattr(warm_up, "usable_cores", lambda: 2)
+    assert warm_up.compile_kernels(params)  # the second process loads the time loop
+    assert recorded == [warm_up.COLUMN_KERNELS]
+
+
+def test_a_failed_second_process_leaves_no_record(monkeypatch):
+    recorded = []
+    monkeypatch.setattr(warm_up, "record_loaded", recorded.append)
+    monkeypatch.setattr(warm_up, "was_loaded", lambda name: False)
+    monkeypatch.setattr(warm_up, "usable_cores", lambda: 2)
+
+    def broken(params):
+        raise RuntimeError("no compiler")
+
+    monkeypatch.setattr(warm_up, "compile_time_loop", broken)
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("the patched second process needs fork")
+    assert not warm_up.compile_kernels(load_parameters(None))
+    assert recorded == []
