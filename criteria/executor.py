@@ -33,12 +33,9 @@ places its evaluations.
 
 from __future__ import annotations
 
-import ctypes
 import multiprocessing
 import os
-import signal
 import socket
-import sys
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import CancelledError, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -46,8 +43,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from pbxmat.cores import usable_cores
 from pbxmat.errors import InputError, RunInterrupted, SolverError
+from pbxmat.processes import start_child, usable_cores
 
 if TYPE_CHECKING:
     from pbxmat.journal import Journal
@@ -118,24 +115,6 @@ class _Caught:
             return Outcome(self.fn(item))
         except SolverError as exc:
             return Outcome(None, str(exc))
-
-
-#: prctl option that sends a signal to a process when its parent ends (linux/prctl.h)
-_PR_SET_PDEATHSIG = 1
-
-
-def _start_worker(parent: int) -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it kills the workers), SIGTERM
-    and SIGHUP end a worker at once (not through the handlers a forked worker inherits from the
-    command line), and on Linux a worker ends with its parent, however the parent ends
-    (``kill -9`` included), instead of computing for nobody."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for number in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(number, signal.SIG_DFL)
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
-        if os.getppid() != parent:  # the parent ended before the request
-            os._exit(1)
 
 
 class Executor:
@@ -281,7 +260,7 @@ def open_executor(scheduler: str | None = None, workers: int = 1,
         if prepare is not None and "fork" in methods:
             prepare()
         context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
+        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=start_child,
                                    initargs=(os.getpid(),))
         # the first task forks the workers (all of them with fork): fork them here, in the
         # thread that opens the executor, because PR_SET_PDEATHSIG ends a worker with the

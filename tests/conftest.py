@@ -7,6 +7,11 @@ signal stays ignored across exec, and a Python started that way installs no Keyb
 handler: the command would then rightly go on, as a background job must, and those tests
 would fail for a reason outside pbxmat.  The test process therefore takes Python's own SIGINT
 handler, which exec resets to the default in every subprocess it starts.
+
+The column model's kernels are compiled before the first test (on a cold cache, in two
+processes: ``pbxmat.dropweight.warm_up``; nothing on a warm one), so that no test's output
+depends on whether it is the first to need them: a command that compiles them prints two lines
+on stderr.
 """
 
 from __future__ import annotations
@@ -14,3 +19,10 @@ from __future__ import annotations
 import signal
 
 signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def pytest_sessionstart(session: object) -> None:
+    from pbxmat.dropweight.warm_up import compile_kernels
+    from pbxmat.parameters import load_parameters
+
+    compile_kernels(load_parameters(None))

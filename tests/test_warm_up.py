@@ -16,9 +16,9 @@ import numba
 import pytest
 
 from pbxmat import kernel_cache
-from pbxmat.cores import usable_cores
 from pbxmat.dropweight import warm_up
 from pbxmat.parameters import load_parameters
+from pbxmat.processes import usable_cores
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from pbxmat.dropweight.apparatus import Apparatus
 from pbxmat.dropweight.friction import tau_face
 from pbxmat.material.tensors import COMPONENTS
 from pbxmat.parameters import Parameters
@@ -266,31 +267,43 @@ def integrate_points(params: Parameters, histories: dict[str, PointHistory],
 
 #: the compression ramp of :func:`compile_points`, of the size of the first 10 us of an 8 m/s
 #: impact on the shipped set: duration [s], samples, and the final axial strain [-], sleeve
-#: pressure, shear, wall shear [Pa] and side sliding speed [m/s]
+#: pressure, axial stress, wall shear [Pa] and side sliding speed [m/s]
 _RAMP_S, _RAMP_SAMPLES = 10e-6, 39
-_RAMP_EPS_ZZ, _RAMP_P_W, _RAMP_TAU, _RAMP_V_Z = -0.015, 7e7, 2e7, 15.0
+_RAMP_EPS_ZZ, _RAMP_P_W, _RAMP_SIGMA_ZZ, _RAMP_TAU_WALL, _RAMP_V_Z = -0.015, 7e7, -1e8, 2e7, 15.0
 
 
-def _ramp_histories() -> dict[str, PointHistory]:
-    """Histories of points A-G along the compression ramp above (the pressure, sigma_zz and
-    von Mises columns, which the driver does not read, proportional to the sleeve's)."""
+def _ramp_histories(params: Parameters) -> dict[str, PointHistory]:
+    """Histories of points A-G along the compression ramp above: the face shear from the face
+    friction law (``tau_face``, uncapped) at the ramp's axial stress, as the column's
+    extraction gives it, and the pressure and von Mises columns, which the driver does not
+    read, equal to the sleeve pressure."""
+    R_tab = Apparatus.from_params(params).R_tab
+    fr = params.friction
     time = np.linspace(0.0, _RAMP_S, _RAMP_SAMPLES)
     ramp = time / _RAMP_S
     zero = np.zeros_like(time)
     histories = {}
     for name, spec in POINTS.items():
-        shear = _RAMP_TAU * ramp if spec.shear != "none" else zero
+        tau_w = _RAMP_TAU_WALL * ramp if spec.on_wall else zero
+        v_z = _RAMP_V_Z * ramp if spec.on_wall else zero
+        if spec.shear in ("none", "wall"):
+            tau = zero if spec.shear == "none" else tau_w
+        else:
+            face = tau_face(_RAMP_SIGMA_ZZ * ramp, spec.radius * R_tab, R_tab,
+                            np.full_like(time, np.inf), _RAMP_P_W * ramp,
+                            params.plasticity.alpha_p, fr.mu_face, fr.m_f)
+            tau = face if spec.shear == "face" else np.maximum(face, tau_w)
         histories[name] = PointHistory(
             name=name, spec=spec, time=time, eps_zz=_RAMP_EPS_ZZ * ramp, p_w=_RAMP_P_W * ramp,
-            tau=shear, tau_wall=_RAMP_TAU * ramp if spec.on_wall else zero,
-            v_z=_RAMP_V_Z * ramp if spec.on_wall else zero, pressure=_RAMP_P_W * ramp,
-            sigma_zz=-_RAMP_P_W * ramp, von_mises=_RAMP_P_W * ramp)
+            tau=tau, tau_wall=tau_w, v_z=v_z, pressure=_RAMP_P_W * ramp,
+            sigma_zz=_RAMP_SIGMA_ZZ * ramp, von_mises=_RAMP_P_W * ramp)
     return histories
 
 
 def compile_points(params: Parameters) -> None:
-    """Compile (or load from the kernel cache) the kernels of the points' integration (the
-    driver's right-hand side and Jacobian, its outputs, the hot spots) for the types a
-    drop-weight evaluation calls them with, by integrating points A-G along a compression ramp
-    (results discarded); needs no drop-weight run (``pbxmat.dropweight.warm_up``)."""
-    integrate_points(params, _ramp_histories(), burn=False)
+    """Compile (or load from the kernel cache) the kernels of the points' histories and
+    integration (the face friction law, the driver's right-hand side and Jacobian, its
+    outputs, the hot spots) for the types a drop-weight evaluation calls them with, by
+    integrating points A-G along a compression ramp (results discarded); needs no drop-weight
+    run (``pbxmat.dropweight.warm_up``)."""
+    integrate_points(params, _ramp_histories(params), burn=False)

@@ -6,46 +6,54 @@ it reaches them, on one core: about 50 s, of which the column's time loop ``adva
 with the kernels only it calls takes about 27 s, the tablet's and the column's start about 11 s
 and the points' integration with its hot spots about 8 s.  The time loop needs only the types
 of its arguments to compile, not a run of the kernels before it.  :func:`compile_kernels`
-therefore starts a second process that compiles the time loop
-(``pbxmat.dropweight.column.compile_time_loop``) while this one compiles the column's start
-(``compile_start``) and the points' kernels along a compression ramp
-(``pbxmat.dropweight.points.compile_points``), and waits for it.  Both write the same cache
-(numba writes each file under a temporary name and renames it); a kernel both of them reach
-before the other has written it is compiled twice, once in vain.  Afterwards every kernel of an
-evaluation loads from the cache (``tests/test_warm_up.py`` checks that the two parts compile
-the types an evaluation calls).
+therefore starts two processes: one compiles the time loop
+(``pbxmat.dropweight.column.compile_time_loop``), the other the column's start
+(``compile_start``) and then the points' kernels along a compression ramp
+(``pbxmat.dropweight.points.compile_points``); this process waits for both and loads the
+kernels from the cache afterwards.  Both write the same cache (numba writes each file under a
+temporary name and renames it); a kernel both of them reach before the other has written it
+is compiled twice, once in vain.  Afterwards every kernel of an evaluation loads from the cache
+(``tests/test_warm_up.py`` checks that the two parts compile the types an evaluation calls).
 
 The compiled code is the same either way: the parallel compile changes how long the first run
-waits, not what it computes.  Should the second process fail, its kernels compile later in this
-process, as without it.
+waits, not what it computes.  Should a compiling process fail, its kernels compile later in
+this process, as without it.
 """
 
 from __future__ import annotations
 
 import multiprocessing
-import signal
+import os
 import sys
 import time
+from collections.abc import Callable
 from typing import TextIO
 
-from pbxmat.cores import usable_cores
 from pbxmat.dropweight.column import compile_start, compile_time_loop
 from pbxmat.dropweight.points import compile_points
 from pbxmat.kernel_cache import record_loaded, was_loaded
 from pbxmat.parameters import Parameters
+from pbxmat.processes import start_child, usable_cores
 
 #: the name the column model's kernels are recorded under in the cache
 #: (``pbxmat.kernel_cache.record_loaded``)
 COLUMN_KERNELS = "column"
 
 
-def _second_process(params: Parameters) -> None:
-    """The second process: compile the time loop; an interrupt is the first process's to handle
-    (it ends this one), and a failure ends it with exit code 1 and no traceback (the first
-    process then compiles the time loop itself and reports what goes wrong there)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def _start_and_points(params: Parameters) -> None:
+    """The column's start kernels, then the points' kernels."""
+    compile_start(params)
+    compile_points(params)
+
+
+def _compile_part(part: Callable[[Parameters], None], params: Parameters, parent: int) -> None:
+    """One compiling process: run ``part``, with the signals of a child of ``parent`` (its pid;
+    ``pbxmat.processes.start_child``: it ends on Ctrl-C, SIGTERM or SIGHUP of the waiting
+    process, and with it).  A failure ends it with exit code 1 and no traceback (its kernels
+    then compile where they are first called, and what goes wrong is reported there)."""
+    start_child(parent)
     try:
-        compile_time_loop(params)
+        part(params)
     except Exception:
         sys.exit(1)
 
@@ -53,11 +61,13 @@ def _second_process(params: Parameters) -> None:
 def compile_kernels(params: Parameters, stream: TextIO | None = None) -> bool:
     """Compile the column model's kernels into the cache in two processes (module docstring)
     when the cache holds no record of them and this process may use two cores or more, and
-    record them (``pbxmat.kernel_cache.record_loaded``); otherwise do nothing.
+    record them (``pbxmat.kernel_cache.record_loaded``); otherwise do nothing.  This process
+    only waits, so that Ctrl-C (KeyboardInterrupt) stops it at once and never inside numba's
+    compiler; it then ends the two.
 
     ``stream`` (e.g. sys.stderr) gets one line when the compile starts and one when it ends.
-    Returns whether both processes compiled their part (False: nothing to do, or the second
-    process failed, whose kernels then compile where they are first called)."""
+    Returns whether both processes compiled their part (False: nothing to do, or a process
+    failed, whose kernels then compile where they are first called)."""
     if was_loaded(COLUMN_KERNELS) or usable_cores() < 2:
         return False
     start = time.perf_counter()
@@ -66,18 +76,21 @@ def compile_kernels(params: Parameters, stream: TextIO | None = None) -> bool:
               "of pbxmat here; about 30 s, cached afterwards) ...", file=stream, flush=True)
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    second = context.Process(target=_second_process, args=(params,), daemon=True,
-                             name="pbxmat-compile-time-loop")
-    second.start()
+    parts = {"time-loop": compile_time_loop, "start-and-points": _start_and_points}
+    processes = [context.Process(target=_compile_part, args=(part, params, os.getpid()),
+                                 daemon=True,
+                                 name=f"pbxmat-compile-{name}") for name, part in parts.items()]
     try:
-        compile_start(params)
-        compile_points(params)
-        second.join()
+        for process in processes:
+            process.start()
+        for process in processes:
+            process.join()
     finally:
-        if second.is_alive():
-            second.terminate()
-            second.join()
-    if second.exitcode != 0:
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+                process.join()
+    if any(process.exitcode != 0 for process in processes):
         return False
     record_loaded(COLUMN_KERNELS)
     if stream is not None:
