@@ -7,9 +7,11 @@ from __future__ import annotations
 import ast
 import multiprocessing
 import os
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numba
@@ -125,3 +127,37 @@ def test_a_failed_second_process_leaves_no_record(monkeypatch):
         pytest.skip("the patched second process needs fork")
     assert not warm_up.compile_kernels(load_parameters(None))
     assert recorded == []
+
+
+def _processes_naming(text: str) -> list[int]:
+    """The pids of the processes whose command line holds ``text`` (Linux /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if text in (entry / "cmdline").read_bytes().decode(errors="replace"):
+                    found.append(int(entry.name))
+            except OSError:
+                continue
+    return found
+
+
+@pytest.mark.skipif(usable_cores() < 2 or not Path("/proc/self").exists(),
+                    reason="the two-process compile needs two cores; the check reads /proc")
+def test_ctrl_c_during_the_first_compile_stops_at_once_and_ends_both_processes(tmp_path):
+    out = tmp_path / "cv-interrupted"
+    command = subprocess.Popen(
+        [sys.executable, str(ROOT / "cli.py"), "critical-velocity", "--out", str(out)],
+        env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}, cwd=ROOT,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    first = command.stderr.readline()
+    assert first.startswith("compiling the model's kernels in two processes")
+    time.sleep(3.0)  # inside the compile (about 30 s)
+    os.killpg(command.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole group
+    stdout, stderr = command.communicate(timeout=60)
+    assert command.returncode == 130
+    assert stderr.strip().splitlines() == ["error: interrupted"]
+    assert "Traceback" not in stderr and stdout == ""
+    time.sleep(0.5)
+    assert _processes_naming(str(out)) == []  # the compiling processes ended with it
+    assert not out.exists()
