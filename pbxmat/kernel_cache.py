@@ -21,9 +21,9 @@ missing: that kernel compiles again and its files are rewritten, with one notice
 prunes the directories of other source versions that have not been used for a day
 (:func:`prune`), keeping the few most recently used ones (other checkouts on the same machine).
 ``pbxmat cache --info`` and ``--clear`` show and remove the cache (:func:`cache_info`,
-:func:`clear`).  A ``loaded-<name>`` file in a directory records that a set of kernels (the
-column model's: ``pbxmat.dropweight.warm_up``) was compiled into it (:func:`record_loaded`,
-:func:`was_loaded`).
+:func:`clear`).  A ``loaded-<name>-<checkout>`` file in a directory records that a set of
+kernels (the column model's: ``pbxmat.dropweight.warm_up``) of one checkout was compiled into
+it (:func:`record_loaded`, :func:`was_loaded`).
 
 What a cold start compiles (:func:`internal`).  numba compiles every kernel a kernel calls as a
 library of its own, with that callee's whole call tree linked in, optimised and turned into
@@ -61,7 +61,7 @@ import numpy as np
 PREFIX = "kernels-"
 #: touched by every process that uses a cache directory: its last use
 STAMP = "last-used"
-#: prefix of the files that record that a set of kernels was loaded from a cache directory
+#: prefix of the files that record that a set of kernels of a checkout is in a cache directory
 #: (:func:`record_loaded`)
 LOADED = "loaded-"
 #: cache directories of other source versions kept beside the current one, however old
@@ -279,23 +279,28 @@ def configure() -> Path:
     return _use(fallback / f"{PREFIX}{source_hash()}")
 
 
-def _current() -> Path:
+def _loaded_record(name: str) -> Path:
+    """The record of the kernels ``name`` of this checkout in this source's cache directory:
+    numba keys its cached files by the absolute path of their source, so two checkouts of the
+    same source share the directory but not the kernels, and the record names the checkout."""
     import numba
 
-    return Path(numba.config.CACHE_DIR)
+    checkout = hashlib.sha256(str(_ROOT).encode()).hexdigest()[:8]
+    return Path(numba.config.CACHE_DIR) / f"{LOADED}{name}-{checkout}"
 
 
 def was_loaded(name: str) -> bool:
-    """Whether a process recorded (:func:`record_loaded`) that it loaded the kernels ``name``
-    (e.g. "column") from this source's cache directory: False on a new or cleared cache."""
-    return (_current() / f"{LOADED}{name}").exists()
+    """Whether a process recorded (:func:`record_loaded`) that the kernels ``name`` (e.g.
+    "column") of this checkout are in this source's cache directory: False on a new or cleared
+    cache."""
+    return _loaded_record(name).exists()
 
 
 def record_loaded(name: str) -> None:
-    """Record in this source's cache directory that the kernels ``name`` are in it (a process
-    loaded them); a directory that cannot be written keeps no record."""
+    """Record in this source's cache directory that the kernels ``name`` of this checkout are
+    in it; a directory that cannot be written keeps no record."""
     try:
-        (_current() / f"{LOADED}{name}").touch()
+        _loaded_record(name).touch()
     except OSError:
         pass
 

@@ -90,12 +90,16 @@ def test_the_parts_compile_nothing_an_evaluation_does_not_call():
     assert _reached(EVALUATION, PARTS) == []
 
 
-def test_the_record_of_loaded_kernels_lives_in_the_cache_directory(tmp_path, monkeypatch):
+def test_the_record_of_compiled_kernels_names_the_checkout(tmp_path, monkeypatch):
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
     assert not kernel_cache.was_loaded("column")
     kernel_cache.record_loaded("column")
     assert kernel_cache.was_loaded("column") and not kernel_cache.was_loaded("rz")
-    assert (tmp_path / f"{kernel_cache.LOADED}column").is_file()
+    records = list(tmp_path.glob(f"{kernel_cache.LOADED}column-*"))
+    assert len(records) == 1
+    # another checkout of the same source has its own numba files there, and its own record
+    monkeypatch.setattr(kernel_cache, "_ROOT", tmp_path / "another-checkout")
+    assert not kernel_cache.was_loaded("column")
 
 
 def test_compile_kernels_runs_only_on_a_cold_cache_with_two_cores(monkeypatch):
