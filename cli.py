@@ -521,8 +521,8 @@ def dropweight_cmd(velocity: float, out_dir: str, overwrite: bool, cells: int, d
 
     settings = model_settings(model, cells, element_size)
     params = load_parameters(params_file, overrides)
-    if model == "column" and not elastic:
-        compile_kernels(params, sys.stderr)  # on a cold cache, in two processes
+    if not elastic:
+        compile_kernels(params, sys.stderr, model)  # on a cold cache, in two processes
     result = run_dropweight(params, velocity, model=model, cells=settings.get("cells"),
                             element_size=settings.get("element_size_m"), duration=duration,
                             tablet=ElasticTablet(params) if elastic else None,

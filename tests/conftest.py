@@ -8,10 +8,10 @@ handler: the command would then rightly go on, as a background job must, and tho
 would fail for a reason outside pbxmat.  The test process therefore takes Python's own SIGINT
 handler, which exec resets to the default in every subprocess it starts.
 
-The column model's kernels are compiled before the first test (on a cold cache, in two
-processes: ``pbxmat.dropweight.warm_up``; nothing on a warm one), so that no test's output
-depends on whether it is the first to need them: a command that compiles them prints two lines
-on stderr.
+The kernels of both drop-weight models are compiled before the first test (on a cold cache, in
+two processes each: ``pbxmat.dropweight.warm_up``; nothing on a warm one), so that no test's
+output depends on whether it is the first to need them: a command that compiles them prints
+two lines on stderr.
 """
 
 from __future__ import annotations
@@ -25,4 +25,5 @@ def pytest_sessionstart(session: object) -> None:
     from pbxmat.dropweight.warm_up import compile_kernels
     from pbxmat.parameters import load_parameters
 
-    compile_kernels(load_parameters(None))
+    for model in ("column", "rz"):
+        compile_kernels(load_parameters(None), model=model)

@@ -45,22 +45,32 @@ class Compiles(event.Listener):
 event.register("numba:compile", Compiles())
 """
 
-#: a short evaluation of the critical-velocity search (its kernels' types do not depend on the
-#: velocity, the cells or the duration)
+#: a short evaluation of the critical-velocity search with the drop-weight model {model!r} (its
+#: kernels' types do not depend on the velocity, the mesh or the duration)
 EVALUATION = """
 from criteria.dropweight import DropWeightEvaluator
 from pbxmat.parameters import load_parameters
-DropWeightEvaluator.from_parameters(load_parameters(None), duration_s=20e-6)(6.0)
+DropWeightEvaluator.from_parameters(load_parameters(None), model={model!r},
+                                    duration_s=10e-6)(6.0)
 """
 
+#: the two compiling processes' parts of the model {model!r}, here one after the other
 PARTS = """
-from pbxmat.dropweight.column import compile_start, compile_time_loop
 from pbxmat.dropweight.points import compile_points
+from pbxmat.dropweight.warm_up import MODELS
 from pbxmat.parameters import load_parameters
 params = load_parameters(None)
-compile_start(params)
-compile_time_loop(params)
+time_loop, start = MODELS[{model!r}]
+start(params)
+time_loop(params)
 compile_points(params)
+"""
+
+#: the first run's compile of the model {model!r} (the two processes)
+COMPILE = """
+from pbxmat.dropweight.warm_up import compile_kernels
+from pbxmat.parameters import load_parameters
+assert compile_kernels(load_parameters(None), model={model!r})
 """
 
 
@@ -75,19 +85,24 @@ def _reached(first: str, then: str, **env: str) -> list[tuple[str, str]]:
 
 
 @pytest.mark.skipif(usable_cores() < 2, reason="the two-process compile needs two cores")
-def test_on_a_cold_cache_the_two_processes_compile_everything_an_evaluation_calls(tmp_path):
-    # the whole first run on an empty cache (about 30 s on two cores): afterwards the
-    # evaluation only loads from the cache what the second process compiled
-    first = ("from pbxmat.dropweight.warm_up import compile_kernels\n"
-             "from pbxmat.parameters import load_parameters\n"
-             "assert compile_kernels(load_parameters(None))\n")
-    reached = _reached(first, EVALUATION, NUMBA_CACHE_DIR=str(tmp_path))
+@pytest.mark.parametrize("model", ["column", pytest.param("rz", marks=pytest.mark.slow)])
+def test_on_a_cold_cache_the_two_processes_compile_everything_an_evaluation_calls(model,
+                                                                                  tmp_path):
+    # the whole first run on an empty cache (about 30 s on two cores for the column, 33 s for
+    # the r-z model): afterwards the evaluation only loads from the cache what the compiling
+    # processes compiled
+    reached = _reached(COMPILE.format(model=model), EVALUATION.format(model=model),
+                       NUMBA_CACHE_DIR=str(tmp_path))
     assert [name for kind, name in reached if kind == "compile"] == []
-    assert ("load", "advance_column") in reached
+    assert ("load", "advance_column" if model == "column" else "advance") in reached
 
 
-def test_the_parts_compile_nothing_an_evaluation_does_not_call():
-    assert _reached(EVALUATION, PARTS) == []
+@pytest.mark.parametrize("model", ["column", "rz"])
+def test_the_parts_compile_nothing_an_evaluation_does_not_call(model):
+    # but the face friction law of the column's point histories, which the points' ramp uses
+    # (the r-z points take their histories from the r-z fields)
+    expected = [] if model == "column" else [("load", "tau_face")]
+    assert _reached(EVALUATION.format(model=model), PARTS.format(model=model)) == expected
 
 
 def test_the_record_of_compiled_kernels_names_the_checkout(tmp_path, monkeypatch):
@@ -114,7 +129,7 @@ def test_compile_kernels_runs_only_on_a_cold_cache_with_two_cores(monkeypatch):
     assert recorded == []
     monkeypatch.setattr(warm_up, "usable_cores", lambda: 2)
     assert warm_up.compile_kernels(params)  # the second process loads the time loop
-    assert recorded == [warm_up.COLUMN_KERNELS]
+    assert recorded == ["column"]
 
 
 def test_a_failed_second_process_leaves_no_record(monkeypatch):
@@ -126,7 +141,7 @@ def test_a_failed_second_process_leaves_no_record(monkeypatch):
     def broken(params):
         raise RuntimeError("no compiler")
 
-    monkeypatch.setattr(warm_up, "compile_time_loop", broken)
+    monkeypatch.setitem(warm_up.MODELS, "column", (broken, warm_up.MODELS["column"][1]))
     if "fork" not in multiprocessing.get_all_start_methods():
         pytest.skip("the patched second process needs fork")
     assert not warm_up.compile_kernels(load_parameters(None))

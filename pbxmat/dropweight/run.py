@@ -226,11 +226,11 @@ def load_kernels(params: Parameters, model: str = "column", stream: TextIO | Non
     by a tiny drop-weight run at 8 m/s with the points and their hot spots: the column at 4
     cells for 10 us, the r-z model at 1 mm for 2 us.  Processes forked afterwards
     (``criteria.executor.open_executor(prepare=...)``) inherit them instead of loading or
-    compiling them each (docs/model.md, "Compiled kernels").  On a cold cache the column
-    model's kernels compile in two processes first (``pbxmat.dropweight.warm_up``; ``stream``
-    gets its two lines)."""
+    compiling them each (docs/model.md, "Compiled kernels").  On a cold cache the model's
+    kernels compile in two processes first (``pbxmat.dropweight.warm_up``; ``stream`` gets its
+    two lines)."""
+    compile_kernels(params, stream, model)
     if model == "column":
-        compile_kernels(params, stream)
         run_dropweight(params, 8.0, cells=4, duration=10e-6, burn=False)
     else:
         run_dropweight(params, 8.0, model=model, element_size=1e-3, duration=2e-6, burn=False)

@@ -1,19 +1,21 @@
-"""Compiling the column model's kernels on two cores when the kernel cache is cold
+"""Compiling a drop-weight model's kernels on two cores when the kernel cache is cold
 (docs/model.md, "Compiled kernels").
 
 On an empty cache the first drop-weight evaluation compiles its kernels one after the other as
-it reaches them, on one core: about 50 s, of which the column's time loop ``advance_column``
-with the kernels only it calls takes about 27 s, the tablet's and the column's start about 11 s
-and the points' integration with its hot spots about 8 s.  The time loop needs only the types
-of its arguments to compile, not a run of the kernels before it.  :func:`compile_kernels`
-therefore starts two processes: one compiles the time loop
-(``pbxmat.dropweight.column.compile_time_loop``), the other the column's start
-(``compile_start``) and then the points' kernels along a compression ramp
+it reaches them, on one core: about 50 s for the column, of which its time loop
+``advance_column`` with the kernels only it calls takes about 27 s, the tablet's and the
+column's start about 11 s and the points' integration with its hot spots about 8 s (the r-z
+model: about 62 s, its time loop ``advance`` 34 s, its start 16 s, the points 10 s).  A time
+loop needs only the types of its arguments to compile, not a run of the kernels before it.
+:func:`compile_kernels` therefore starts two processes: one compiles the model's time loop
+(``pbxmat.dropweight.column.compile_time_loop``, ``pbxmat.dropweight.rz.model.
+compile_time_loop``), the other the model's start kernels (``compile_start`` of the same
+modules) and then the points' kernels along a compression ramp
 (``pbxmat.dropweight.points.compile_points``); this process waits for both and loads the
 kernels from the cache afterwards.  Both write the same cache (numba writes each file under a
 temporary name and renames it); a kernel both of them reach before the other has written it
 is compiled twice, once in vain.  Afterwards every kernel of an evaluation loads from the cache
-(``tests/test_warm_up.py`` checks that the two parts compile the types an evaluation calls).
+(``tests/test_warm_up.py`` checks that the parts compile the types an evaluation calls).
 
 The compiled code is the same either way: the parallel compile changes how long the first run
 waits, not what it computes.  Should a compiling process fail, its kernels compile later in
@@ -22,6 +24,7 @@ this process, as without it.
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 import sys
@@ -29,20 +32,24 @@ import time
 from collections.abc import Callable
 from typing import TextIO
 
-from pbxmat.dropweight.column import compile_start, compile_time_loop
+from pbxmat.dropweight import column
 from pbxmat.dropweight.points import compile_points
+from pbxmat.dropweight.rz import model as rz_model
 from pbxmat.kernel_cache import record_loaded, was_loaded
 from pbxmat.parameters import Parameters
 from pbxmat.processes import start_child, usable_cores
 
-#: the name the column model's kernels are recorded under in the cache
-#: (``pbxmat.kernel_cache.record_loaded``)
-COLUMN_KERNELS = "column"
+#: per drop-weight model (the name its kernels are recorded under in the cache,
+#: ``pbxmat.kernel_cache.record_loaded``): the compile of its time loop and of its start
+MODELS: dict[str, tuple[Callable[[Parameters], None], Callable[[Parameters], None]]] = {
+    "column": (column.compile_time_loop, column.compile_start),
+    "rz": (rz_model.compile_time_loop, rz_model.compile_start),
+}
 
 
-def _start_and_points(params: Parameters) -> None:
-    """The column's start kernels, then the points' kernels."""
-    compile_start(params)
+def _start_and_points(model: str, params: Parameters) -> None:
+    """The model's start kernels, then the points' kernels."""
+    MODELS[model][1](params)
     compile_points(params)
 
 
@@ -58,17 +65,18 @@ def _compile_part(part: Callable[[Parameters], None], params: Parameters, parent
         sys.exit(1)
 
 
-def compile_kernels(params: Parameters, stream: TextIO | None = None) -> bool:
-    """Compile the column model's kernels into the cache in two processes (module docstring)
-    when the cache holds no record of them and this process may use two cores or more, and
-    record them (``pbxmat.kernel_cache.record_loaded``); otherwise do nothing.  This process
-    only waits, so that Ctrl-C (KeyboardInterrupt) stops it at once and never inside numba's
-    compiler; it then ends the two.
+def compile_kernels(params: Parameters, stream: TextIO | None = None,
+                    model: str = "column") -> bool:
+    """Compile the kernels of the drop-weight ``model`` ("column" or "rz") into the cache in two
+    processes (module docstring) when the cache holds no record of them and this process may
+    use two cores or more, and record them (``pbxmat.kernel_cache.record_loaded``); otherwise
+    do nothing.  This process only waits, so that Ctrl-C (KeyboardInterrupt) stops it at once
+    and never inside numba's compiler; it then ends the two.
 
     ``stream`` (e.g. sys.stderr) gets one line when the compile starts and one when it ends.
     Returns whether both processes compiled their part (False: nothing to do, or a process
     failed, whose kernels then compile where they are first called)."""
-    if was_loaded(COLUMN_KERNELS) or usable_cores() < 2:
+    if was_loaded(model) or usable_cores() < 2:
         return False
     start = time.perf_counter()
     if stream is not None:
@@ -76,10 +84,11 @@ def compile_kernels(params: Parameters, stream: TextIO | None = None) -> bool:
               "of pbxmat here; about 30 s, cached afterwards) ...", file=stream, flush=True)
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    parts = {"time-loop": compile_time_loop, "start-and-points": _start_and_points}
+    parts = {"time-loop": MODELS[model][0],
+             "start-and-points": functools.partial(_start_and_points, model)}
     processes = [context.Process(target=_compile_part, args=(part, params, os.getpid()),
-                                 daemon=True,
-                                 name=f"pbxmat-compile-{name}") for name, part in parts.items()]
+                                 daemon=True, name=f"pbxmat-compile-{model}-{name}")
+                 for name, part in parts.items()]
     try:
         for process in processes:
             process.start()
@@ -92,7 +101,7 @@ def compile_kernels(params: Parameters, stream: TextIO | None = None) -> bool:
                 process.join()
     if any(process.exitcode != 0 for process in processes):
         return False
-    record_loaded(COLUMN_KERNELS)
+    record_loaded(model)
     if stream is not None:
         print(f"kernels compiled in {time.perf_counter() - start:.0f} s", file=stream,
               flush=True)

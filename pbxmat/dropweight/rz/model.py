@@ -44,6 +44,7 @@ from pbxmat.dropweight.rz.solver import (
     start,
 )
 from pbxmat.errors import InputError, SolverError
+from pbxmat.kernel_cache import specialised
 from pbxmat.kernel_status import FRICTION_FAILED, NODES_NON_FINITE, SAMPLES_FULL
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
@@ -51,6 +52,8 @@ from pbxmat.material.state import STATE_SIZE
 from pbxmat.material.update import (
     SUBSTEPS,
     UPDATES,
+    Material,
+    Points,
     make_material,
     new_points,
     raise_update_failure,
@@ -121,6 +124,74 @@ def build_contacts(mesh: RZMesh, max_releases: int = 100_000) -> Contacts:
         releases=np.zeros(max_releases), n_releases=np.zeros(1, np.int64))
 
 
+def _arguments(params: Parameters, tablet: ElasticTablet | None, element_size: float,
+               duration: float, rigid_pillars: bool, rigid_sleeve: bool, cfl: float,
+               kappa: float, sample_interval: float, material_every: int,
+               ) -> tuple[RZMesh, Setup, Contacts, Material, Points, State]:
+    """The mesh and the arguments of the r-z kernels of a run, the tablet's points before
+    ``start_points`` (the settings of ``simulate_rz``, checked there)."""
+    app = Apparatus.from_params(params)
+    clearance = float(params.apparatus.clearance)
+    mesh = build_mesh(app, element_size, clearance, rigid_pillars=rigid_pillars,
+                      rigid_sleeve=rigid_sleeve)
+    rho = float(params.elastic.rho0)
+    n_t = mesh.tablet.conn.shape[0]
+    y0 = MaterialModel(params).initial_state(n_t) if tablet is None \
+        else np.zeros((n_t, STATE_SIZE))
+    ps = make_material(params, tablet)
+    pts = new_points(y0)
+    E, nu = app.E_st, app.nu_st
+    lam_st = E * nu / ((1 + nu) * (1 - 2 * nu))
+    mu_st = E / (2 * (1 + nu))
+    c_st = math.sqrt((lam_st + 2 * mu_st) / app.rho_st)
+    st_els = mesh.steel
+    dt_steel = (float(step_limit_factor(st_els.dr, st_els.dz, st_els.rc).min()) / c_st
+                if st_els.conn.shape[0] else math.inf)
+    fr = params.friction
+    cs = Setup(X=mesh.X, m=mesh.masses(rho, app.rho_st), axis=mesh.X[:, 0] == 0.0,
+               M=app.M_hammer, t_conn=mesh.tablet.conn, t_dr=mesh.tablet.dr,
+               t_dz=mesh.tablet.dz, t_rc=mesh.tablet.rc, t_vol=mesh.tablet.vol,
+               t_hg=mesh.tablet.hg, s_conn=st_els.conn, s_dr=st_els.dr, s_dz=st_els.dz,
+               s_rc=st_els.rc, s_vol=st_els.vol, s_hg=st_els.hg, s_body=st_els.body,
+               lam_st=lam_st, mu_st=mu_st, kappa=float(kappa),
+               t_lim=step_limit_factor(mesh.tablet.dr, mesh.tablet.dz, mesh.tablet.rc),
+               rho_tab=rho, dt_steel=dt_steel, cfl=float(cfl), duration=float(duration),
+               sample_interval=float(sample_interval),
+               friction=Friction(fr.mu_face, fr.mu_wall, fr.m_f,
+                                 params.plasticity.alpha_p, fr.v_ref),
+               every=int(material_every))
+    contacts = build_contacts(mesh)
+    # one sample per interval at most (a step records at most one)
+    samples = int(duration / sample_interval) + 3
+    st = new_state(mesh.n_nodes, n_t, contacts.wall_nodes.size, contacts.face_tab.size, samples)
+    return mesh, cs, contacts, ps, pts, st
+
+
+def _example_arguments(params: Parameters) -> tuple[Setup, Contacts, Material, Points, State]:
+    """Arguments of the r-z kernels of the types ``simulate_rz`` passes them (the PBX tablet at
+    1 mm elements for 10 us: the types do not depend on the settings)."""
+    _, cs, contacts, ps, pts, st = _arguments(params, None, 1e-3, 10e-6, False, False, 0.8,
+                                              KAPPA, RZ_SAMPLE_INTERVAL, MATERIAL_EVERY)
+    return cs, contacts, ps, pts, st
+
+
+def compile_start(params: Parameters) -> None:
+    """Compile (or load from the kernel cache) the kernels that start an r-z run,
+    ``start_points`` and ``start``, for the argument types ``simulate_rz`` passes them,
+    without running them (``pbxmat.dropweight.warm_up``)."""
+    cs, contacts, ps, pts, st = _example_arguments(params)
+    specialised(start_points, ps, pts)
+    specialised(start, cs, contacts, ps, pts, st, 1.0)
+
+
+def compile_time_loop(params: Parameters) -> None:
+    """Compile (or load from the kernel cache) the r-z time loop ``advance`` for the argument
+    types ``simulate_rz`` passes it, without running it or the tablet's kernels
+    (``pbxmat.dropweight.warm_up``)."""
+    cs, contacts, ps, pts, st = _example_arguments(params)
+    specialised(advance, cs, contacts, ps, pts, st, 1.0)
+
+
 def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | None = None, *,
                 element_size: float = ELEMENT_SIZE, duration: float = 300e-6,
                 rigid_pillars: bool = False, rigid_sleeve: bool = False, cfl: float = 0.8,
@@ -172,41 +243,10 @@ def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | Non
     if not (isinstance(material_every, (int, np.integer)) and 1 <= material_every <= 64):
         raise InputError(f"material_every = {material_every!r}: allowed 1 <= material_every <= 64 "
                          "(integer)")
-    app = Apparatus.from_params(params)
-    clearance = float(params.apparatus.clearance)
-    mesh = build_mesh(app, element_size, clearance, rigid_pillars=rigid_pillars,
-                      rigid_sleeve=rigid_sleeve)
-    rho = float(params.elastic.rho0)
-    n_t = mesh.tablet.conn.shape[0]
-    y0 = MaterialModel(params).initial_state(n_t) if tablet is None \
-        else np.zeros((n_t, STATE_SIZE))
-    ps = make_material(params, tablet)
-    pts = new_points(y0)
+    mesh, cs, contacts, ps, pts, st = _arguments(
+        params, tablet, element_size, duration, rigid_pillars, rigid_sleeve, cfl, kappa,
+        sample_interval, material_every)
     start_points(ps, pts)
-    E, nu = app.E_st, app.nu_st
-    lam_st = E * nu / ((1 + nu) * (1 - 2 * nu))
-    mu_st = E / (2 * (1 + nu))
-    c_st = math.sqrt((lam_st + 2 * mu_st) / app.rho_st)
-    st_els = mesh.steel
-    dt_steel = (float(step_limit_factor(st_els.dr, st_els.dz, st_els.rc).min()) / c_st
-                if st_els.conn.shape[0] else math.inf)
-    fr = params.friction
-    cs = Setup(X=mesh.X, m=mesh.masses(rho, app.rho_st), axis=mesh.X[:, 0] == 0.0,
-               M=app.M_hammer, t_conn=mesh.tablet.conn, t_dr=mesh.tablet.dr,
-               t_dz=mesh.tablet.dz, t_rc=mesh.tablet.rc, t_vol=mesh.tablet.vol,
-               t_hg=mesh.tablet.hg, s_conn=st_els.conn, s_dr=st_els.dr, s_dz=st_els.dz,
-               s_rc=st_els.rc, s_vol=st_els.vol, s_hg=st_els.hg, s_body=st_els.body,
-               lam_st=lam_st, mu_st=mu_st, kappa=float(kappa),
-               t_lim=step_limit_factor(mesh.tablet.dr, mesh.tablet.dz, mesh.tablet.rc),
-               rho_tab=rho, dt_steel=dt_steel, cfl=float(cfl), duration=float(duration),
-               sample_interval=float(sample_interval),
-               friction=Friction(fr.mu_face, fr.mu_wall, fr.m_f,
-                                 params.plasticity.alpha_p, fr.v_ref),
-               every=int(material_every))
-    contacts = build_contacts(mesh)
-    # one sample per interval at most (a step records at most one)
-    samples = int(duration / sample_interval) + 3
-    st = new_state(mesh.n_nodes, n_t, contacts.wall_nodes.size, contacts.face_tab.size, samples)
     start(cs, contacts, ps, pts, st, float(velocity))
     stretch = duration / 100.0
     while st.clock[TIME] < duration and st.clock[ERR] == 0.0:
@@ -216,12 +256,14 @@ def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | Non
     _raise_failure(st, mesh)
     k = int(st.clock[SAMPLES])
     stats = {"model": "rz", "element_size_m": float(element_size),
-             "tablet_elements": [mesh.nr, mesh.nz], "elements": int(n_t + st_els.conn.shape[0]),
+             "tablet_elements": [mesh.nr, mesh.nz],
+             "elements": int(mesh.tablet.conn.shape[0] + mesh.steel.conn.shape[0]),
              "nodes": int(mesh.n_nodes), "steps": int(st.clock[STEPS]),
              "substeps": int(pts.count[SUBSTEPS]), "material_updates": int(pts.count[UPDATES]),
              "hourglass_kappa": float(kappa), "rigid_pillars": bool(rigid_pillars),
              "rigid_sleeve": bool(rigid_sleeve)}
-    return RZResult.from_samples(st, k, mesh, contacts, app, float(velocity), stats)
+    return RZResult.from_samples(st, k, mesh, contacts, Apparatus.from_params(params),
+                                 float(velocity), stats)
 
 
 def _raise_failure(st: State, mesh: RZMesh) -> None:
