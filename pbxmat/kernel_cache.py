@@ -22,7 +22,7 @@ prunes the directories of other source versions that have not been used for a da
 (:func:`prune`), keeping the few most recently used ones (other checkouts on the same machine).
 ``pbxmat cache --info`` and ``--clear`` show and remove the cache (:func:`cache_info`,
 :func:`clear`).  A ``loaded-<name>-<checkout>`` file in a directory records that a set of
-kernels (the column model's: ``pbxmat.dropweight.warm_up``) of one checkout was compiled into
+kernels (a drop-weight model's: ``pbxmat.dropweight.warm_up``) of one checkout was compiled into
 it (:func:`record_loaded`, :func:`was_loaded`).
 
 What a cold start compiles (:func:`internal`).  numba compiles every kernel a kernel calls as a

@@ -1,6 +1,6 @@
-"""The two-process compile of the column model's kernels (pbxmat.dropweight.warm_up): its parts
-compile exactly the specialisations a drop-weight evaluation calls, so that after it an
-evaluation neither compiles nor loads a kernel; and when it runs."""
+"""The two-process compile of a drop-weight model's kernels (pbxmat.dropweight.warm_up): its
+parts compile the specialisations an evaluation calls, so that after it an evaluation compiles
+no kernel; when it runs; what a failure or Ctrl-C leaves."""
 
 from __future__ import annotations
 
@@ -128,11 +128,11 @@ def test_compile_kernels_runs_only_on_a_cold_cache_with_two_cores(monkeypatch):
     assert not warm_up.compile_kernels(params)
     assert recorded == []
     monkeypatch.setattr(warm_up, "usable_cores", lambda: 2)
-    assert warm_up.compile_kernels(params)  # the second process loads the time loop
+    assert warm_up.compile_kernels(params)  # the compiling processes load from the cache
     assert recorded == ["column"]
 
 
-def test_a_failed_second_process_leaves_no_record(monkeypatch):
+def test_a_failed_compiling_process_leaves_no_record(monkeypatch):
     recorded = []
     monkeypatch.setattr(warm_up, "record_loaded", recorded.append)
     monkeypatch.setattr(warm_up, "was_loaded", lambda name: False)
@@ -143,7 +143,7 @@ def test_a_failed_second_process_leaves_no_record(monkeypatch):
 
     monkeypatch.setitem(warm_up.MODELS, "column", (broken, warm_up.MODELS["column"][1]))
     if "fork" not in multiprocessing.get_all_start_methods():
-        pytest.skip("the patched second process needs fork")
+        pytest.skip("the patched compiling process needs fork")
     assert not warm_up.compile_kernels(load_parameters(None))
     assert recorded == []
 
