@@ -20,8 +20,8 @@ What is measured (wall time, ``time.perf_counter``):
    ``pbxmat.point.driver``, ``pbxmat.parameters``).  Then the first run of a command: a third
    fresh process on another empty cache runs ``pbxmat.dropweight.run.load_kernels``, what the
    commands run before their pools fork (this checkout compiles in two processes there on a
-   machine with two cores, ``pbxmat.dropweight.warm_up``; the CPU row is the first process's
-   only), and one evaluation after it.
+   machine with two cores, ``pbxmat.dropweight.warm_up``; the CPU row is the command's
+   process's only), and one evaluation after it.
 
 How: both environments run the SAME timing code, ``benchmarks/evaluation_worker.py``, in
 long-lived worker processes (the new one under this interpreter, the baseline under
@@ -211,7 +211,7 @@ def compile_table(envs: dict[str, Environment], velocity: float, duration_s: flo
         ("load", "cache load: warm first - second evaluation"),
         ("load_kernels", "first run of a command: load_kernels, cold cache (this checkout: "
                          "two processes)"),
-        ("load_kernels_cpu", "  its CPU time in the first process"),
+        ("load_kernels_cpu", "  its CPU time in the command's process"),
         ("after_load", "  the evaluation after it"),
     ]
     rows = []
