@@ -57,10 +57,10 @@ DropWeightEvaluator.from_parameters(load_parameters(None), model={model!r},
 #: the two compiling processes' parts of the model {model!r}, here one after the other
 PARTS = """
 from pbxmat.dropweight.points import compile_points
-from pbxmat.dropweight.warm_up import MODELS
+from pbxmat.dropweight.warm_up import model_compiles
 from pbxmat.parameters import load_parameters
 params = load_parameters(None)
-time_loop, start = MODELS[{model!r}]
+time_loop, start = model_compiles({model!r})
 start(params)
 time_loop(params)
 compile_points(params)
@@ -141,7 +141,8 @@ def test_a_failed_compiling_process_leaves_no_record(monkeypatch):
     def broken(params):
         raise RuntimeError("no compiler")
 
-    monkeypatch.setitem(warm_up.MODELS, "column", (broken, warm_up.MODELS["column"][1]))
+    start = warm_up.model_compiles("column")[1]
+    monkeypatch.setattr(warm_up, "model_compiles", lambda model: (broken, start))
     if "fork" not in multiprocessing.get_all_start_methods():
         pytest.skip("the patched compiling process needs fork")
     assert not warm_up.compile_kernels(load_parameters(None))

@@ -32,28 +32,33 @@ import time
 from collections.abc import Callable
 from typing import TextIO
 
-from pbxmat.dropweight import column
 from pbxmat.dropweight.points import compile_points
-from pbxmat.dropweight.rz import model as rz_model
 from pbxmat.kernel_cache import record_loaded, was_loaded
 from pbxmat.parameters import Parameters
 from pbxmat.processes import start_child, usable_cores
 
-#: per drop-weight model (the name its kernels are recorded under in the cache,
-#: ``pbxmat.kernel_cache.record_loaded``): the compile of its time loop and of its start
-MODELS: dict[str, tuple[Callable[[Parameters], None], Callable[[Parameters], None]]] = {
-    "column": (column.compile_time_loop, column.compile_start),
-    "rz": (rz_model.compile_time_loop, rz_model.compile_start),
-}
+Compile = Callable[[Parameters], None]
+
+
+def model_compiles(model: str) -> tuple[Compile, Compile]:
+    """The compile of the drop-weight ``model``'s time loop and of its start ("column" or "rz",
+    also the name its kernels are recorded under, ``pbxmat.kernel_cache.record_loaded``).  The
+    module is imported here, as ``pbxmat.dropweight.run`` imports the r-z model's: only when
+    it is used."""
+    if model == "column":
+        from pbxmat.dropweight import column as module
+    else:
+        from pbxmat.dropweight.rz import model as module
+    return module.compile_time_loop, module.compile_start
 
 
 def _start_and_points(model: str, params: Parameters) -> None:
     """The model's start kernels, then the points' kernels."""
-    MODELS[model][1](params)
+    model_compiles(model)[1](params)
     compile_points(params)
 
 
-def _compile_part(part: Callable[[Parameters], None], params: Parameters, parent: int) -> None:
+def _compile_part(part: Compile, params: Parameters, parent: int) -> None:
     """One compiling process: run ``part``, with the signals of a child of ``parent`` (its pid;
     ``pbxmat.processes.start_child``: it ends on Ctrl-C, SIGTERM or SIGHUP of the waiting
     process, and with it).  A failure ends it with exit code 1 and no traceback (its kernels
@@ -84,7 +89,7 @@ def compile_kernels(params: Parameters, stream: TextIO | None = None,
               "of pbxmat here; about 30 s, cached afterwards) ...", file=stream, flush=True)
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    parts = {"time-loop": MODELS[model][0],
+    parts = {"time-loop": model_compiles(model)[0],
              "start-and-points": functools.partial(_start_and_points, model)}
     processes = [context.Process(target=_compile_part, args=(part, params, os.getpid()),
                                  daemon=True, name=f"pbxmat-compile-{model}-{name}")
