@@ -58,6 +58,7 @@ from pbxmat.material.update import (
     substeps_needed,
 )
 from pbxmat.point.control import solve_point
+from pbxmat.scratch import local_matrix, local_vector
 
 
 class TabletState(NamedTuple):
@@ -147,20 +148,20 @@ def _branch_rate(s: TabletSetup, y: np.ndarray, sigma: np.ndarray, eps: np.ndarr
     control residual is removed by the next step's drift term (target - (a sigma + b eps)) /
     dt); otherwise the iterating solve.  Returns a ``pbxmat.kernel_status`` code.
     """
-    a = np.empty(6)
-    b = np.empty(6)
-    target = np.empty(6)
+    a = local_vector(6)
+    b = local_vector(6)
+    target = local_vector(6)
     _controls_of(s.kR, s.gap_strain, pressing, a, b, target, eps_zz)
-    g_dot = np.empty(6)
+    g_dot = local_vector(6)
     for k in range(6):
         g_dot[k] = (target[k] - (a[k] * sigma[k] + b[k] * eps[k])) / dt
         D1[k] = D[k]
     if not one_pass:
         return _solve(s.material, y, D1, a, b, g_dot, info1, ydot)
-    T = np.empty((6, 6))
-    J = np.empty((6, 6))
-    res = np.empty(6)
-    dD = np.empty(6)
+    T = local_matrix(6, 6)
+    J = local_matrix(6, 6)
+    res = local_vector(6)
+    dD = local_vector(6)
     tangent(prior, T)
     for i in range(6):
         res[i] = g_dot[i] - (a[i] * prior[I_SIGDOT + i] + b[i] * D[i])
@@ -206,7 +207,7 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
     D1 = np.empty((n, 6))
     info1 = np.empty_like(p.info)
     terms1 = np.empty_like(p.terms)
-    ydot = np.empty(STATE_SIZE)
+    ydot = local_vector(STATE_SIZE)
     for i in range(n):
         if substeps_needed(m, p.terms[i], dt) > 1:
             continue
@@ -219,11 +220,11 @@ def _full_update(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, 
                                         y1[i], s1[i], terms1[i], diss[i])
         p.count[IMPLICIT] += implicit
     if k > 1:
-        y = np.empty(STATE_SIZE)
-        sig = np.empty(6)
-        eps = np.empty(6)
-        Dc = np.empty(6)
-        d_i = np.empty(3)
+        y = local_vector(STATE_SIZE)
+        sig = local_vector(6)
+        eps = local_vector(6)
+        Dc = local_vector(6)
+        d_i = local_vector(3)
         for i in range(n):
             if substeps_needed(m, p.terms[i], dt) <= 1:
                 continue

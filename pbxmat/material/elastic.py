@@ -38,6 +38,7 @@ from pbxmat.material.state import (
 )
 from pbxmat.material.tensors import double_dot
 from pbxmat.parameters import Parameters
+from pbxmat.scratch import local_matrix, local_vector
 
 
 class ElasticConstants(NamedTuple):
@@ -137,9 +138,9 @@ def elastic_solve(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray,
     """Exact mixed control a C : D + b D = g_dot (6,) of the elastic state y: D in place, the
     state rate and the info row; returns OK or SINGULAR (``pbxmat.kernel_status``)."""
     elastic_state_terms(y, K, info)
-    J = np.empty((6, 6))
-    unit = np.zeros(6)
-    col = np.empty(6)
+    J = local_matrix(6, 6)
+    unit = local_vector(6)
+    col = local_vector(6)
     for j in range(6):
         unit[:] = 0.0
         unit[j] = 1.0

@@ -120,6 +120,7 @@ from pbxmat.material.viscoelastic import (
     viscous_heating,
 )
 from pbxmat.parameters import Parameters
+from pbxmat.scratch import borrowed_matrix, local_vector
 
 #: f_star is kept below this share of 1/q1, where the Gurson surface shrinks to a point
 F_STAR_CAP = 0.9
@@ -300,7 +301,7 @@ def state_terms(y: np.ndarray, burning: bool, K: MaterialConstants, info: np.nda
     c_dot = crack_growth.growth_rate(K_I, K.K0, K.m, v_res)
 
     # viscoelastic dissipation (docs/model.md section 2)
-    s_n = y[S_SN:S_SN + 30].reshape(5, 6)
+    s_n = borrowed_matrix(y, S_SN, 5, 6)
     W_ve = viscous_heating(s_n, K.G_n, K.r_n)
     W_cr = crack_dissipation(s, c, c_dot, K.G, K.a_cr)
 
@@ -387,11 +388,11 @@ def stress_rate_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: MaterialCo
                    sigma_dot: np.ndarray) -> None:
     """The stress rate (6,) [Pa/s] at the strain rate D (6,) [1/s] from the state's terms
     ``info``: ``rates_at``'s stress rate, bit for bit, at a fraction of its cost."""
-    D_dev = np.empty(6)
-    e_star = np.empty(6)
-    growth = np.empty(6)
+    D_dev = local_vector(6)
+    e_star = local_vector(6)
+    growth = local_vector(6)
     _elastic_deviator_rate(info, D, D_dev, e_star)
-    deviatoric_stress_rate(y[S_SN:S_SN + 30].reshape(5, 6), e_star, info[I_C], info[I_CDOT],
+    deviatoric_stress_rate(borrowed_matrix(y, S_SN, 5, 6), e_star, info[I_C], info[I_CDOT],
                            K.G_n, K.r_n, K.a_cr, sigma_dot, growth)
     p_dot = _volumetric_rates(info, D, K)[4]
     for k in range(3):
@@ -404,17 +405,17 @@ def rates_at(y: np.ndarray, info: np.ndarray, D: np.ndarray, K: MaterialConstant
     """The state rate ``ydot`` (STATE_SIZE,) at the strain rate D (6,) [1/s] from the state's
     terms ``info`` (``state_terms``), whose strain-rate slots (stress_rate, T_mech_rate,
     eps_dot_eff) it fills."""
-    D_dev = np.empty(6)
-    e_star = np.empty(6)
+    D_dev = local_vector(6)
+    e_star = local_vector(6)
     _elastic_deviator_rate(info, D, D_dev, e_star)
     eps_dot_eff = math.sqrt(1.5 * max(double_dot(D_dev, D_dev), 0.0))
     c, c_dot = info[I_C], info[I_CDOT]
     s = info[I_DEV:I_DEV + 6]
 
     # viscoelastic deviator (docs/model.md section 2)
-    s_n_dot = ydot[S_SN:S_SN + 30].reshape(5, 6)
-    s_dot = np.empty(6)
-    maxwell_rates(y[S_SN:S_SN + 30].reshape(5, 6), e_star, c, c_dot, K.G_n, K.r_n, K.a_cr,
+    s_n_dot = borrowed_matrix(ydot, S_SN, 5, 6)
+    s_dot = local_vector(6)
+    maxwell_rates(borrowed_matrix(y, S_SN, 5, 6), e_star, c, c_dot, K.G_n, K.r_n, K.a_cr,
                   s_n_dot, s_dot)
     W_cr_work = crack_strain_power(s, s_dot, c, c_dot, K.G, K.a_cr)
 
@@ -474,13 +475,13 @@ def lagged_rate_jacobian_row(J: np.ndarray, o: int, ydot: np.ndarray,
     increment of a stress or of the density (0.1 Pa, 1e-5 kg/m^3: 0.1-120 Pa of stress) moves
     D by up to 0.02 1/s, fifteen times a quasi-static 1e-3 1/s, where |D'| is far from linear
     (docs/model.md appendix A).  At D' = 0, where the norm has its kink, the row is kept."""
-    D_dev = np.empty(6)
+    D_dev = local_vector(6)
     deviator_into(ydot[S_STRAIN:S_STRAIN + 6], D_dev)
     eff = math.sqrt(1.5 * max(double_dot(D_dev, D_dev), 0.0))
     if not eff > 0.0:
         return
-    dD = np.empty(6)
-    dD_dev = np.empty(6)
+    dD = local_vector(6)
+    dD_dev = local_vector(6)
     row = o + S_RATE
     for j in range(STATE_SIZE):
         col = o + j

@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from pbxmat.material.tensors import deviator_into, double_dot, third_invariant, trace
+from pbxmat.scratch import local_vector
 
 #: f_min / f0 (docs/model.md section 6)
 F_MIN_RATIO = 1.0e-3
@@ -29,7 +30,7 @@ def lode_factor(s: np.ndarray) -> float:
     clip of 1 - xi^2 at 0 (xi of s off the deviatoric plane can exceed 1 on one side) would
     be a kink exactly at the state a flowing uniaxial point sits at (docs/model.md section 6).
     The max(., 0) only takes off the rounding below 0 there."""
-    d = np.empty(6)
+    d = local_vector(6)
     deviator_into(s, d)
     J2 = 0.5 * double_dot(d, d)
     if not J2 > 0.0:

@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from pbxmat.kernel_cache import internal
+from pbxmat.scratch import local_matrix
 
 COMPONENTS = ("xx", "yy", "zz", "yz", "xz", "xy")
 #: weights that turn a component-wise product into the double contraction a:b
@@ -66,14 +67,20 @@ def third_invariant(s: np.ndarray) -> float:
     return xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz)
 
 
-@njit(cache=True)
-def to_matrix(a: np.ndarray) -> np.ndarray:
-    """(6,) Voigt tensor -> (3, 3) symmetric matrix."""
-    m = np.empty((3, 3))
+@internal(inline=True)
+def matrix_into(a: np.ndarray, m: np.ndarray) -> None:
+    """m (3, 3) = the symmetric matrix of the (6,) Voigt tensor a."""
     m[0, 0], m[1, 1], m[2, 2] = a[0], a[1], a[2]
     m[1, 2] = m[2, 1] = a[3]
     m[0, 2] = m[2, 0] = a[4]
     m[0, 1] = m[1, 0] = a[5]
+
+
+@njit(cache=True)
+def to_matrix(a: np.ndarray) -> np.ndarray:
+    """(6,) Voigt tensor -> (3, 3) symmetric matrix."""
+    m = np.empty((3, 3))
+    matrix_into(a, m)
     return m
 
 
@@ -87,8 +94,12 @@ def principal_axes(sigma: np.ndarray, n1: np.ndarray, n3: np.ndarray) -> tuple[f
     eigenvalues; the sweeps stop when the off-diagonal part is below 1e-19 of the diagonal's
     scale, or 1e-300).  For a repeated value the direction is one of its eigenspace.
     """
-    a = to_matrix(sigma)
-    v = np.eye(3)
+    a = local_matrix(3, 3)  # on the stack: no heap array per call (pbxmat.scratch)
+    matrix_into(sigma, a)
+    v = local_matrix(3, 3)
+    for r in range(3):
+        for q in range(3):
+            v[r, q] = 1.0 if r == q else 0.0
     for _ in range(50):
         off = abs(a[0, 1]) + abs(a[0, 2]) + abs(a[1, 2])
         scale = abs(a[0, 0]) + abs(a[1, 1]) + abs(a[2, 2])

@@ -106,6 +106,7 @@ from pbxmat.material.state import (
     STATE_SIZE,
 )
 from pbxmat.parameters import Parameters
+from pbxmat.scratch import local_vector
 
 #: material kinds
 PBX, ELASTIC = 0, 1
@@ -124,6 +125,8 @@ MAX_SUBSTEPS = 1000
 #: them
 PLASTIC_SLOTS = np.array([I_DP, I_DP + 1, I_DP + 2, I_DP + 3, I_DP + 4, I_DP + 5, I_EPDOT, I_WP,
                           I_FCDOT, I_FSHDOT])
+#: their number (a constant of the kernels: the size of their scratch arrays)
+PLASTIC_SIZE = int(PLASTIC_SLOTS.size)
 #: the implicit plastic rate's tolerance on ln(1 + eps_p_dot / eps_dot0) between the rate taken
 #: and the end state's own, and its iteration ceiling (a bracketed Illinois iteration)
 PLASTIC_TOL = 1e-10
@@ -362,8 +365,11 @@ def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
     forward-Euler step does; y, D, dt as for euler_point.
     """
     K = m.K
-    base = info1.copy()
-    direction = np.zeros(PLASTIC_SLOTS.size)
+    base = local_vector(INFO_SIZE)
+    copy_vector(base, info1)
+    direction = local_vector(PLASTIC_SIZE)
+    for k in range(PLASTIC_SIZE):
+        direction[k] = 0.0
     _step_at(m, y, D, dt, base, 0.0, direction, info1, ydot, y1, terms1)
     g = _trial_direction(terms1, direction)
     if not g > 0.0:
@@ -372,12 +378,13 @@ def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
     floor_cap = math.inf
     if porosity_rate < 0.0:
         floor_cap = max(y[S_FC] - K.f_min, 0.0) / (dt * -porosity_rate)
-    trial = y1.copy()
+    trial = local_vector(STATE_SIZE)
+    copy_vector(trial, y1)
     if not _flow_along(m, y, D, dt, base, direction, g, terms1[I_SIGE], terms1[I_YM], floor_cap,
                        info1, ydot, y1, terms1):
         return
     trial[S_FC] = K.f_min
-    dense = np.empty_like(terms1)
+    dense = local_vector(INFO_SIZE)
     terms_of(m, trial, dense)
     g_dense = _trial_direction(dense, direction)
     if g_dense > 0.0:
@@ -500,11 +507,11 @@ def _full_update(m: Material, pts: Points, D: np.ndarray, dt: float, time: float
     s1 = np.empty((n, 6))
     info1 = np.empty_like(pts.info)
     terms1 = np.empty_like(pts.terms)
-    ydot = np.empty(STATE_SIZE)
-    y = np.empty(STATE_SIZE)
-    sig = np.empty(6)
-    terms = np.empty(INFO_SIZE)
-    d_i = np.empty(3)
+    ydot = local_vector(STATE_SIZE)
+    y = local_vector(STATE_SIZE)
+    sig = local_vector(6)
+    terms = local_vector(INFO_SIZE)
+    d_i = local_vector(3)
     for i in range(n):
         if substeps_needed(m, pts.terms[i], dt) <= 1:
             rates_from_terms(m, pts.y[i], pts.terms[i], D[i], info1[i], ydot)
@@ -584,10 +591,10 @@ def _close_macro(m: Material, pts: Points, time: float) -> None:
     rate being affine in D but for |D'|); stress, terms and rates info from the new state."""
     n = pts.y.shape[0]
     elapsed = pts.m_elapsed[0]
-    D_mean = np.empty(6)
-    ydot = np.empty(STATE_SIZE)
-    scratch = np.empty(INFO_SIZE)
-    y0 = np.empty(STATE_SIZE)
+    D_mean = local_vector(6)
+    ydot = local_vector(STATE_SIZE)
+    scratch = local_vector(INFO_SIZE)
+    y0 = local_vector(STATE_SIZE)
     for i in range(n):
         # the point's rows, each viewed once (every view costs reference counting)
         y, terms, info = pts.y[i], pts.terms[i], pts.info[i]
@@ -627,8 +634,8 @@ def predict_points(m: Material, pts: Points, D: np.ndarray, dt: float, time: flo
     :func:`advance_points`; the macro step closes after its last step."""
     n = D.shape[0]
     sigma, eps, Dt, m_T, m_r0, m_diss = pts.sigma, pts.eps, pts.D, pts.m_T, pts.m_r0, pts.m_diss
-    s1 = np.empty(6)
-    e1 = np.empty(6)
+    s1 = local_vector(6)
+    e1 = local_vector(6)
     for i in range(n):
         for r in range(6):
             acc = m_r0[i, r]

@@ -17,6 +17,7 @@ from numba import njit
 
 from pbxmat.kernel_cache import internal
 from pbxmat.material.tensors import double_dot
+from pbxmat.scratch import local_vector
 
 #: the five element moduli [Pa] or rates [1/s]: a tuple in the kernels (``MaterialConstants``
 #: holds no array, docs/model.md "Compiled kernels"), an array from Python
@@ -85,7 +86,7 @@ def maxwell_rates(s_n: np.ndarray, e_star: np.ndarray, c: float, c_dot: float,
     s_n_dot : (5, 6) output, element stress rates [Pa/s]
     s_dot : (6,) output, their sum [Pa/s] (:func:`deviatoric_stress_rate`)
     """
-    growth = np.empty(6)
+    growth = local_vector(6)
     x = deviatoric_stress_rate(s_n, e_star, c, c_dot, G_n, r_n, a_cr, s_dot, growth)
     G = total_modulus(G_n)
     for n in range(5):

@@ -38,6 +38,7 @@ from pbxmat.material.model import (
 )
 from pbxmat.material.state import I_A, I_SIGDOT, I_STRESS, INFO_SIZE, S_STRAIN
 from pbxmat.material.tensors import COMPONENTS
+from pbxmat.scratch import local_matrix, local_vector
 
 #: relative tolerance on the control residual; the iteration ceiling; the residual accepted after
 #: the last iteration (the tangent is exact, so what is left then is round-off, amplified where
@@ -94,7 +95,7 @@ def solve_point(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray, g_do
     (component 0).
     """
     state_terms(y, burning, K, info)
-    target = np.empty(6)
+    target = local_vector(6)
     for k in range(6):
         target[k] = g_dot[k]
         if drift_time > 0.0:
@@ -102,12 +103,12 @@ def solve_point(y: np.ndarray, D: np.ndarray, a: np.ndarray, b: np.ndarray, g_do
                 / drift_time
         if a[k] == 0.0:
             D[k] = target[k] / b[k]
-    stress_rate = np.empty(6)
-    res = np.empty(6)
-    scale = np.empty(6)
-    dD = np.empty(6)
-    J = np.empty((6, 6))
-    T = np.empty((6, 6))
+    stress_rate = local_vector(6)
+    res = local_vector(6)
+    scale = local_vector(6)
+    dD = local_vector(6)
+    J = local_matrix(6, 6)
+    T = local_matrix(6, 6)
     have_tangent = False
     full = False
     A = info[I_A]

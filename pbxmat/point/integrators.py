@@ -51,6 +51,7 @@ from pbxmat.material.model import (
 from pbxmat.material.state import INFO_SIZE, S_C, S_FC, S_RHO, S_TB, STATE_LAYOUT, STATE_SIZE
 from pbxmat.point.control import raise_control_failure, solve_point
 from pbxmat.point.loading import LoadingPath, PathArrays, PathBatch, imposed_values
+from pbxmat.scratch import local_vector
 from pbxmat.stalled_step import StalledStep
 from pbxmat.step_interpolation import between_steps
 from pbxmat.sundials_output import counted
@@ -144,12 +145,12 @@ def batch_rates(t: float, left: bool, paths: PathArrays, y: np.ndarray, yp: np.n
     ``pbxmat.point.control.solve_rows``."""
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
-    gi = np.empty(6)
-    gdi = np.empty(6)
+    gi = local_vector(6)
+    gdi = local_vector(6)
     # each point's state copied out of CVODE's read-only vector: the point solve and the
     # material kernels then see writable arrays only, as from the Jacobian and the column, and
     # are compiled once instead of once more for read-only ones
-    yi = np.empty(size)
+    yi = local_vector(STATE_SIZE)
     for i in range(D.shape[0]):
         copy_vector(yi, y[i * size:(i + 1) * size])
         if range_violation(yi, f_c_slack) >= 0:
@@ -186,12 +187,12 @@ def batch_jacobian(t: float, left: bool, paths: PathArrays, y: np.ndarray, JJ: n
     imposed_values(t, left, paths, g, g_dot)
     size = STATE_SIZE
     JJ[:, :] = 0.0
-    gi = np.empty(6)
-    gdi = np.empty(6)
-    info = np.empty(INFO_SIZE)
-    F0 = np.empty(size)
-    F = np.empty(size)
-    Dj = np.empty(6)
+    gi = local_vector(6)
+    gdi = local_vector(6)
+    info = local_vector(INFO_SIZE)
+    F0 = local_vector(STATE_SIZE)
+    F = local_vector(STATE_SIZE)
+    Dj = local_vector(6)
     for i in range(D.shape[0]):
         yi = y[i * size:(i + 1) * size]
         if range_violation(yi, f_c_slack) >= 0:
