@@ -20,7 +20,9 @@ They must therefore never leave the kernel that made them (never returned, never
 structure that outlives the call); passing them to the kernels it calls is what they are for.
 Their types are those of the arrays they replace (C layout; a view of a read-only vector is
 read-only), so no kernel compiles a second specialisation for them, and the arithmetic on them
-is the same, bit for bit.  Callable only from compiled code.
+is the same, bit for bit.  Callable only from compiled code.  They build their arrays with
+numba's own array constructors (``numba.np.arrayobj.make_array``, ``populate_array``), not a
+public API: tests/test_scratch.py checks them on every numba version the suite runs on.
 """
 
 from __future__ import annotations
