@@ -368,8 +368,7 @@ def implicit_plastic_step(m: Material, y: np.ndarray, D: np.ndarray, dt: float,
     base = local_vector(INFO_SIZE)
     copy_vector(base, info1)
     direction = local_vector(PLASTIC_SIZE)
-    for k in range(PLASTIC_SIZE):
-        direction[k] = 0.0
+    direction[:] = 0.0
     _step_at(m, y, D, dt, base, 0.0, direction, info1, ydot, y1, terms1)
     g = _trial_direction(terms1, direction)
     if not g > 0.0:
