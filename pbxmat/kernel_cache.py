@@ -54,7 +54,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -463,3 +463,27 @@ def specialised(kernel: Any, *example_args: Any) -> Callable[..., Any]:
     if key is not None:
         _SPECIALISED[key] = compiled
     return compiled
+
+
+class CompileStep(NamedTuple):
+    """One step of a planned cold compile in two processes (``pbxmat.dropweight.warm_up``):
+    ``run()`` compiles some kernels (or loads them from the cache) for the argument types the
+    model calls them with, without running them; ``after`` names the steps of the other
+    process whose kernels they call, so that the step starts once those are in the cache and
+    loads them instead of compiling them a second time."""
+
+    name: str
+    run: Callable[[], None]
+    after: tuple[str, ...] = ()
+
+
+def compile_step(name: str, *calls: tuple[Any, tuple[Any, ...]],
+                 after: tuple[str, ...] = ()) -> CompileStep:
+    """The :class:`CompileStep` ``name`` that compiles each ``(kernel, example_args)`` of
+    ``calls`` in turn by :func:`specialised`."""
+
+    def run() -> None:
+        for kernel, example_args in calls:
+            specialised(kernel, *example_args)
+
+    return CompileStep(name, run, after)

@@ -5,6 +5,7 @@ no kernel; when it runs; what a failure or Ctrl-C leaves."""
 from __future__ import annotations
 
 import ast
+import collections
 import multiprocessing
 import os
 import signal
@@ -19,6 +20,7 @@ import pytest
 
 from pbxmat import kernel_cache
 from pbxmat.dropweight import warm_up
+from pbxmat.kernel_cache import CompileStep
 from pbxmat.parameters import load_parameters
 from pbxmat.processes import usable_cores
 
@@ -54,16 +56,13 @@ DropWeightEvaluator.from_parameters(load_parameters(None), model={model!r},
                                     duration_s=10e-6)(6.0)
 """
 
-#: the two compiling processes' parts of the model {model!r}, here one after the other
+#: the two compiling processes' steps of the model {model!r}, here one after the other
 PARTS = """
-from pbxmat.dropweight.points import compile_points
-from pbxmat.dropweight.warm_up import model_compiles
+from pbxmat.dropweight.warm_up import compile_plan
 from pbxmat.parameters import load_parameters
-params = load_parameters(None)
-time_loop, start = model_compiles({model!r})
-start(params)
-time_loop(params)
-compile_points(params)
+for steps in compile_plan({model!r}, load_parameters(None)):
+    for step in steps:
+        step.run()
 """
 
 #: the first run's compile of the model {model!r} (the two processes)
@@ -72,6 +71,46 @@ from pbxmat.dropweight.warm_up import compile_kernels
 from pbxmat.parameters import load_parameters
 assert compile_kernels(load_parameters(None), model={model!r})
 """
+
+
+#: appends each kernel this process and the processes forked after it compile, with the
+#: compiling process's pid and the argument types, to the file $PBXMAT_TEST_COMPILE_LOG
+COMPILE_LOG = """
+import os
+from numba.core import event
+
+class Logged(event.Listener):
+    def on_start(self, ev):
+        f = ev.data["dispatcher"].py_func
+        with open(os.environ["PBXMAT_TEST_COMPILE_LOG"], "a") as out:
+            out.write(f"{os.getpid()}\\t{f.__module__}.{f.__qualname__}\\t"
+                      f"{ev.data['args']}\\n")
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", Logged())
+"""
+
+#: the column's kernels its compile plan puts in one of the two processes, and the material
+#: and control kernels under them (``pbxmat.dropweight.column.compile_plan``): each is
+#: compiled by one process only, the other waiting for it and loading it from the cache
+PLANNED = [f"pbxmat.{name}" for name in (
+    "material.update.terms_of", "material.model.state_terms", "material.update.stress_rate_of",
+    "material.update.rates_of", "material.model.rates_at",
+    "material.update.implicit_plastic_step", "material.update.predict_points",
+    "material.update._close_macro", "dropweight.column.advance_column",
+    "dropweight.column._record", "dropweight.friction.face_friction_power",
+    "dropweight.chain.forces", "dropweight.chain.accelerations",
+    "dropweight.chain.wall_friction_step", "dropweight.chain.close_gaps",
+    "dropweight.column.start_column", "dropweight.tablet.tablet_start",
+    "material.update.open_macro", "linalg.invert", "dropweight.tablet._branch_rate",
+    "point.control.solve_point", "material.update.begin_update", "material.update.euler_point",
+    "material.update.commit_update")]
+
+
+#: the kernels an evaluation calls with two kinds of argument (a row and a whole array, the
+#: chain's two node kinds, the points' read-only and writable states)
+TWO_SIGNATURES = {"pbxmat.array_copy.copy_matrix", "pbxmat.array_copy.copy_vector",
+                  "pbxmat.dropweight.chain.merge", "pbxmat.point.integrators.range_violation"}
 
 
 def _reached(first: str, then: str, **env: str) -> list[tuple[str, str]]:
@@ -88,21 +127,40 @@ def _reached(first: str, then: str, **env: str) -> list[tuple[str, str]]:
 @pytest.mark.parametrize("model", ["column", pytest.param("rz", marks=pytest.mark.slow)])
 def test_on_a_cold_cache_the_two_processes_compile_everything_an_evaluation_calls(model,
                                                                                   tmp_path):
-    # the whole first run on an empty cache (about 30 s on two cores for the column, 33 s for
+    # the whole first run on an empty cache (about 27-30 s on two cores for the column, 33 s for
     # the r-z model): afterwards the evaluation only loads from the cache what the compiling
     # processes compiled
-    reached = _reached(COMPILE.format(model=model), EVALUATION.format(model=model),
-                       NUMBA_CACHE_DIR=str(tmp_path))
+    log = tmp_path / "compiles.log"
+    reached = _reached(COMPILE_LOG + COMPILE.format(model=model), EVALUATION.format(model=model),
+                       NUMBA_CACHE_DIR=str(tmp_path / "cache"), PBXMAT_TEST_COMPILE_LOG=str(log))
     assert [name for kind, name in reached if kind == "compile"] == []
     assert ("load", "advance_column" if model == "column" else "advance") in reached
+    compiles = [line.split("\t") for line in log.read_text().splitlines()]
+    assert len({pid for pid, _, _ in compiles}) == 2  # the command's process compiled nothing
+    # the steps compile no specialisation an evaluation does not call: a step's example
+    # arguments of other types than its callers' would add a second one
+    signatures = collections.Counter(kernel for kernel, _ in
+                                     {(kernel, args) for _, kernel, args in compiles}
+                                     if kernel.startswith("pbxmat."))
+    assert {kernel for kernel, count in signatures.items() if count > 1} <= TWO_SIGNATURES
+    if model == "column":
+        # the plan's waits: no kernel of it compiled twice (before the plan, both processes
+        # compiled the mixed-control solve at once, and which kernels each compiled depended
+        # on which was faster)
+        assert {name: [kernel for _, kernel, _ in compiles].count(name) for name in PLANNED} \
+            == dict.fromkeys(PLANNED, 1)
 
 
 @pytest.mark.parametrize("model", ["column", "rz"])
 def test_the_parts_compile_nothing_an_evaluation_does_not_call(model):
     # but the face friction law of the column's point histories, which the points' ramp uses
     # (the r-z points take their histories from the r-z fields)
-    expected = [] if model == "column" else [("load", "tau_face")]
-    assert _reached(EVALUATION.format(model=model), PARTS.format(model=model)) == expected
+    # (they load the internal kernels an evaluation reaches only inside its top-level ones; that
+    # their example arguments have the types the evaluation compiled, the cold-cache test
+    # above checks by the signatures)
+    reached = _reached(EVALUATION.format(model=model), PARTS.format(model=model))
+    assert [name for kind, name in reached if kind == "compile"] == []
+    assert (("load", "tau_face") in reached) == (model == "rz")
 
 
 def test_the_record_of_compiled_kernels_names_the_checkout(tmp_path, monkeypatch):
@@ -132,21 +190,42 @@ def test_compile_kernels_runs_only_on_a_cold_cache_with_two_cores(monkeypatch):
     assert recorded == ["column"]
 
 
-def test_a_failed_compiling_process_leaves_no_record(monkeypatch):
+def test_a_failed_compiling_process_leaves_no_record_and_the_other_does_not_wait(monkeypatch,
+                                                                                 tmp_path):
     recorded = []
     monkeypatch.setattr(warm_up, "record_loaded", recorded.append)
     monkeypatch.setattr(warm_up, "was_loaded", lambda name: False)
     monkeypatch.setattr(warm_up, "usable_cores", lambda: 2)
 
-    def broken(params):
+    def broken():
         raise RuntimeError("no compiler")
 
-    start = warm_up.model_compiles("column")[1]
-    monkeypatch.setattr(warm_up, "model_compiles", lambda model: (broken, start))
+    # the first process fails at its first step, which the second's waits name; the second
+    # then compiles (here: loads) its kernels itself and ends, rather than waiting for ever
+    first, second = warm_up.compile_plan("column", load_parameters(None))
+    witness = tmp_path / "second-process-done"
+    plan = ((first[0]._replace(run=broken),) + first[1:],
+            second + (CompileStep("witness", witness.touch),))
+    assert any(first[0].name in step.after for step in second)
+    monkeypatch.setattr(warm_up, "compile_plan", lambda model, params: plan)
     if "fork" not in multiprocessing.get_all_start_methods():
         pytest.skip("the patched compiling process needs fork")
     assert not warm_up.compile_kernels(load_parameters(None))
     assert recorded == []
+    assert witness.exists()
+
+
+def test_a_plan_whose_step_waits_for_its_own_process_is_refused(monkeypatch):
+    from pbxmat.dropweight import column
+
+    def nothing():
+        pass
+
+    own = ((CompileStep("a", nothing), CompileStep("b", nothing, after=("a",))),
+           (CompileStep("c", nothing),))
+    monkeypatch.setattr(column, "compile_plan", lambda params: own)
+    with pytest.raises(ValueError, match="compile step 'b' waits for \\['a'\\]"):
+        warm_up.compile_plan("column", load_parameters(None))
 
 
 def _processes_naming(text: str) -> list[int]:

@@ -55,12 +55,13 @@ from pbxmat.dropweight.result import contact_end
 from pbxmat.dropweight.tablet import (
     TabletSetup,
     TabletState,
+    example_calls,
     new_tablet,
     tablet_start,
     tablet_step,
 )
 from pbxmat.errors import InputError, SolverError
-from pbxmat.kernel_cache import internal, specialised
+from pbxmat.kernel_cache import CompileStep, compile_step, internal
 from pbxmat.kernel_status import FRICTION_FAILED, SAMPLES_FULL
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
@@ -484,21 +485,58 @@ def _example_arguments(params: Parameters) -> tuple[TabletSetup, TabletState, Co
     return setup, tab, cs, chain, st
 
 
-def compile_start(params: Parameters) -> None:
-    """Compile (or load from the kernel cache) the kernels that start a column run,
-    ``tablet_start`` and ``start_column``, for the argument types ``simulate_column`` passes
-    them, without running them (``pbxmat.dropweight.warm_up``)."""
-    setup, tab, cs, chain, st = _example_arguments(params)
-    specialised(tablet_start, setup, tab)
-    specialised(start_column, cs, chain, setup, tab, st, 1.0)
+def compile_plan(params: Parameters) -> tuple[tuple[CompileStep, ...],
+                                               tuple[CompileStep, ...]]:
+    """The column's cold compile in two processes (``pbxmat.dropweight.warm_up``): the kernels
+    of a column run for the argument types ``simulate_column`` passes them, built without
+    running them, in two lists of steps, one per process.
 
-
-def compile_time_loop(params: Parameters) -> None:
-    """Compile (or load from the kernel cache) the column's time loop ``advance_column`` for
-    the argument types ``simulate_column`` passes it, without running it or the tablet's
-    kernels (``pbxmat.dropweight.warm_up``)."""
+    The first compiles the material kernels the others call (the state terms, the stress rate,
+    the rates, the implicit plastic step, the macro step's prediction and close) and then the
+    time loop ``advance_column``, whose own typing, lowering and LLVM passes (a third of this
+    process's time) no other process can share; the second meanwhile compiles what only the
+    time loop calls (its samples, the chain's and the friction's kernels), the column's and the
+    tablet's start, the tablet's macro opening and full update (the branch solve with the
+    mixed-control solve under it, the Euler step, the commit), each after the material kernels
+    it calls are in the cache (``warm_up`` adds the hot spots before and the points' kernels
+    after).  So the time loop's typing loads every kernel it reaches from the cache instead of
+    compiling them one after the other itself, and no kernel compiles in both processes
+    (docs/model.md, "Compiled kernels": the processes ended at about 33 and 24 s with the split
+    before, 29 and 25 s with this plan).
+    """
     setup, tab, cs, chain, st = _example_arguments(params)
-    specialised(advance_column, cs, chain, setup, tab, st, 1.0)
+    pts = tab.points
+    calls = example_calls(setup, tab, st.work, st.diss)
+    sigma_zz = pts.sigma[:, 2]
+    material = (
+        compile_step("state terms", calls["terms_of"]),
+        compile_step("stress rate", calls["stress_rate_of"]),
+        compile_step("rates", calls["rates_of"]),
+        compile_step("implicit plastic step", calls["implicit_plastic_step"]),
+        compile_step("macro step", calls["predict_points"]),
+        compile_step("time loop", (advance_column, (cs, chain, setup, tab, st, 1.0)),
+                     after=("chain", "full update")),
+    )
+    rest = (
+        compile_step("chain",
+                     (_record, (cs, chain, pts, st, 0.0)),
+                     (face_friction_power, (sigma_zz[0], pts.D[0, 0], cs.R_tab,
+                                            pts.info[0, I_YM], pts.info[0, I_P], cs.alpha_p,
+                                            cs.mu_face, cs.m_f)),
+                     (forces, (chain, st.w, sigma_zz, st.f)),
+                     (accelerations, (chain, st.f, st.w, 1.0, st.acc, st.lam)),
+                     (wall_friction_step, (chain, st.v, st.bound, cs.trib, cs.v_ref, 1.0,
+                                           st.tau_nodes)),
+                     (close_gaps, (chain, st.w, st.v))),
+        compile_step("column start", (start_column, (cs, chain, setup, tab, st, 1.0))),
+        compile_step("tablet start", calls["tablet_start"], calls["open_macro"],
+                     calls["invert"], after=("state terms", "stress rate")),
+        compile_step("branch solve", calls["branch_rate"], calls["begin_update"],
+                     after=("rates",)),
+        compile_step("full update", calls["euler_point"], calls["commit_update"],
+                     after=("implicit plastic step",)),
+    )
+    return material, rest
 
 
 def simulate_column(params: Parameters, velocity: float, model: ElasticTablet | None = None, *,

@@ -22,6 +22,9 @@ from numpy.typing import NDArray
 
 from pbxmat.dropweight.apparatus import Apparatus
 from pbxmat.dropweight.friction import tau_face
+from pbxmat.hotspot.forcing import Integral
+from pbxmat.hotspot.properties import HotspotProperties
+from pbxmat.hotspot.slab import solve_crack_hotspot
 from pbxmat.material.tensors import COMPONENTS
 from pbxmat.parameters import Parameters
 from pbxmat.point.driver import PointResult, run_points
@@ -307,3 +310,13 @@ def compile_points(params: Parameters) -> None:
     integrating points A-G along a compression ramp (results discarded); needs no drop-weight
     run (``pbxmat.dropweight.warm_up``)."""
     integrate_points(params, _ramp_histories(params), burn=False)
+
+
+def compile_hot_spots(params: Parameters) -> None:
+    """Compile (or load from the kernel cache) the hot spots' kernels (their right-hand side
+    and events, of the same types for the crack, void and wall sites) by a crack hot spot of
+    the shipped mesh heated by 1 kJ/m^2 over 1 us (result discarded).  It calls no material
+    kernel, so a compiling process can start with it (``pbxmat.dropweight.warm_up``)."""
+    t = np.linspace(0.0, 1e-6, 5)
+    solve_crack_hotspot(HotspotProperties.from_parameters(params), t, np.zeros_like(t),
+                        Integral(1e3 * t / t[-1]), Integral(np.zeros_like(t)))

@@ -26,7 +26,7 @@ All kernels are compiled and work cell by cell on the arrays of a :class:`Tablet
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -37,7 +37,7 @@ from pbxmat.kernel_status import NON_FINITE, OK, SINGULAR
 from pbxmat.linalg import invert, solve_linear
 from pbxmat.material.elastic import elastic_solve
 from pbxmat.material.model import tangent
-from pbxmat.material.state import I_SIGDOT, S_STRAIN, STATE_SIZE
+from pbxmat.material.state import I_SIGDOT, INFO_SIZE, S_STRAIN, STATE_SIZE
 from pbxmat.material.update import (
     IMPLICIT,
     MACRO_OPEN,
@@ -50,12 +50,16 @@ from pbxmat.material.update import (
     commit_update,
     euler_point,
     fail,
+    implicit_plastic_step,
     new_points,
     open_macro,
     predict_points,
     rates_from_terms,
+    rates_of,
     start_points,
+    stress_rate_of,
     substeps_needed,
+    terms_of,
 )
 from pbxmat.point.control import solve_point
 from pbxmat.scratch import local_matrix, local_vector
@@ -308,6 +312,39 @@ def _predict(s: TabletSetup, t: TabletState, eps_zz: np.ndarray, dt: float, time
 def tablet_start(s: TabletSetup, t: TabletState) -> None:
     """State terms, stress, strain and rates info (at D = 0) of the initial states."""
     start_points(s.material, t.points)
+
+
+def example_calls(s: TabletSetup, t: TabletState, work: np.ndarray,
+                  diss: np.ndarray) -> dict[str, tuple[Any, tuple[Any, ...]]]:
+    """Example calls of the kernels ``tablet_start`` and ``tablet_step`` reach, by name: each a
+    kernel and arguments of the types its callers pass it (rows of the cells' arrays, scratch
+    vectors, the step's work (n,) and dissipation (n, 3) arrays, floats and flags), for
+    ``pbxmat.kernel_cache.compile_step`` (the column's compile plan,
+    ``pbxmat.dropweight.column.compile_plan``)."""
+    p = t.points
+    m = s.material
+    ydot = np.empty(STATE_SIZE)
+    D1 = np.empty_like(p.D)
+    info1 = np.empty_like(p.info)
+    return {
+        "terms_of": (terms_of, (m, p.y[0], p.terms[0])),
+        "stress_rate_of": (stress_rate_of, (m, p.y[0], p.info[0], p.D[0])),
+        "rates_of": (rates_of, (m, p.y[0], p.info[0], p.D[0], ydot)),
+        "implicit_plastic_step": (implicit_plastic_step, (m, ydot, np.empty(6), 1.0,
+                                                          np.empty(INFO_SIZE), ydot, p.y[0],
+                                                          p.terms[0])),
+        "predict_points": (predict_points, (m, p, t.D_next, 1.0, 0.0, work, diss)),
+        "tablet_start": (tablet_start, (s, t)),
+        "open_macro": (open_macro, (m, p, 1.0, s.material_every)),
+        "invert": (invert, (t.w_J, t.m_inv[0, 0])),
+        "branch_rate": (_branch_rate, (s, p.y[0], p.sigma[0], p.eps[0], p.D[0], 0.0, 1.0, True,
+                                       s.one_pass, p.terms[0], p.info[0], D1[0], info1[0],
+                                       ydot)),
+        "begin_update": (begin_update, (m, p, 1.0, 0.0)),
+        "euler_point": (euler_point, (m, p.y[0], p.sigma[0], D1[0], 1.0, info1[0], ydot, p.y[0],
+                                      p.sigma[0], p.terms[0], np.empty(3))),
+        "commit_update": (commit_update, (p, p.y, p.sigma, D1, info1, p.terms, 0.0)),
+    }
 
 
 @njit(cache=True, inline="always")

@@ -44,7 +44,7 @@ from pbxmat.dropweight.rz.solver import (
     start,
 )
 from pbxmat.errors import InputError, SolverError
-from pbxmat.kernel_cache import specialised
+from pbxmat.kernel_cache import CompileStep, compile_step
 from pbxmat.kernel_status import FRICTION_FAILED, NODES_NON_FINITE, SAMPLES_FULL
 from pbxmat.material.elastic import ElasticTablet
 from pbxmat.material.model import MaterialModel
@@ -175,21 +175,16 @@ def _example_arguments(params: Parameters) -> tuple[Setup, Contacts, Material, P
     return cs, contacts, ps, pts, st
 
 
-def compile_start(params: Parameters) -> None:
-    """Compile (or load from the kernel cache) the kernels that start an r-z run,
-    ``start_points`` and ``start``, for the argument types ``simulate_rz`` passes them,
-    without running them (``pbxmat.dropweight.warm_up``)."""
+def compile_plan(params: Parameters) -> tuple[tuple[CompileStep, ...],
+                                               tuple[CompileStep, ...]]:
+    """The r-z model's cold compile in two processes (``pbxmat.dropweight.warm_up``): the time
+    loop ``advance`` in one, the start kernels ``start_points`` and ``start`` in the other
+    (``warm_up`` adds the hot spots before and the points' kernels after), for the argument
+    types ``simulate_rz`` passes them, without running them."""
     cs, contacts, ps, pts, st = _example_arguments(params)
-    specialised(start_points, ps, pts)
-    specialised(start, cs, contacts, ps, pts, st, 1.0)
-
-
-def compile_time_loop(params: Parameters) -> None:
-    """Compile (or load from the kernel cache) the r-z time loop ``advance`` for the argument
-    types ``simulate_rz`` passes it, without running it or the tablet's kernels
-    (``pbxmat.dropweight.warm_up``)."""
-    cs, contacts, ps, pts, st = _example_arguments(params)
-    specialised(advance, cs, contacts, ps, pts, st, 1.0)
+    return ((compile_step("time loop", (advance, (cs, contacts, ps, pts, st, 1.0))),),
+            (compile_step("start", (start_points, (ps, pts)),
+                          (start, (cs, contacts, ps, pts, st, 1.0))),))
 
 
 def simulate_rz(params: Parameters, velocity: float, tablet: ElasticTablet | None = None, *,
