@@ -108,9 +108,11 @@ PLANNED = [f"pbxmat.{name}" for name in (
 
 
 #: the kernels an evaluation calls with two kinds of argument (a row and a whole array, the
-#: chain's two node kinds, the points' read-only and writable states)
+#: chain's two node kinds, the points' read-only and writable states, the r-z contacts' kinetic
+#: energy of a node's r and z velocity, each a literal direction)
 TWO_SIGNATURES = {"pbxmat.array_copy.copy_matrix", "pbxmat.array_copy.copy_vector",
-                  "pbxmat.dropweight.chain.merge", "pbxmat.point.integrators.range_violation"}
+                  "pbxmat.dropweight.chain.merge", "pbxmat.point.integrators.range_violation",
+                  "pbxmat.dropweight.rz.contact._kinetic"}
 
 
 def _reached(first: str, then: str, **env: str) -> list[tuple[str, str]]:
@@ -152,12 +154,12 @@ def test_on_a_cold_cache_the_two_processes_compile_everything_an_evaluation_call
 
 
 @pytest.mark.parametrize("model", ["column", "rz"])
-def test_the_parts_compile_nothing_an_evaluation_does_not_call(model):
-    # but the face friction law of the column's point histories, which the points' ramp uses
-    # (the r-z points take their histories from the r-z fields)
-    # (they load the internal kernels an evaluation reaches only inside its top-level ones; that
-    # their example arguments have the types the evaluation compiled, the cold-cache test
-    # above checks by the signatures)
+def test_after_an_evaluation_the_plan_compiles_nothing(model):
+    # its steps load what the evaluation compiled: the internal kernels the evaluation reaches
+    # inside its top-level ones too (that their example arguments have the evaluation's types,
+    # the cold-cache test above checks by the signatures); and, for the r-z model, the column's
+    # face friction law, which the points' ramp uses (the r-z points take their histories from
+    # the r-z fields)
     reached = _reached(EVALUATION.format(model=model), PARTS.format(model=model))
     assert [name for kind, name in reached if kind == "compile"] == []
     assert (("load", "tau_face") in reached) == (model == "rz")
