@@ -102,7 +102,8 @@ PLANNED = [f"pbxmat.{name}" for name in (
     "dropweight.chain.forces", "dropweight.chain.accelerations",
     "dropweight.chain.wall_friction_step", "dropweight.chain.close_gaps",
     "dropweight.column.start_column", "dropweight.tablet.tablet_start",
-    "material.update.open_macro", "linalg.invert", "dropweight.tablet._branch_rate",
+    "material.update.open_macro", "material.model.tangent", "linalg.invert",
+    "dropweight.tablet._branch_rate",
     "point.control.solve_point", "material.update.begin_update", "material.update.euler_point",
     "material.update.commit_update")]
 

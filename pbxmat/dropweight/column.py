@@ -491,18 +491,18 @@ def compile_plan(params: Parameters) -> tuple[tuple[CompileStep, ...],
     of a column run for the argument types ``simulate_column`` passes them, built without
     running them, in two lists of steps, one per process.
 
-    The first compiles the material kernels the others call (the state terms, the stress rate,
-    the rates, the implicit plastic step, the macro step's prediction and close) and then the
-    time loop ``advance_column``, whose own typing, lowering and LLVM passes (a third of this
-    process's time) no other process can share; the second meanwhile compiles what only the
-    time loop calls (its samples, the chain's and the friction's kernels), the column's and the
-    tablet's start, the tablet's macro opening and full update (the branch solve with the
-    mixed-control solve under it, the Euler step, the commit), each after the material kernels
-    it calls are in the cache (``warm_up`` adds the hot spots before and the points' kernels
-    after).  So the time loop's typing loads every kernel it reaches from the cache instead of
-    compiling them one after the other itself, and no kernel compiles in both processes
-    (docs/model.md, "Compiled kernels": the processes ended at about 33 and 24 s with the split
-    before, 29 and 25 s with this plan).
+    The first compiles the material kernels the others call (the state terms, the rates, the
+    implicit plastic step, the macro step's prediction and close), the full update's Euler
+    step and commit, and then the time loop ``advance_column``, whose own typing, lowering
+    and LLVM passes (a third of this process's time) no other process can share; the second
+    meanwhile compiles what only the time loop calls (its samples, the chain's and the
+    friction's kernels), the stress rate and the tangent, the macro opening, the branch solve
+    with the mixed-control solve under it, the tablet's and the column's start, each after
+    the material kernels it calls are in the cache (``warm_up`` adds the hot spots before and
+    the points' kernels after).  In the compile events measured the second's steps were done
+    before the first reached the steps that wait for them, so the first's own work is the
+    compile's wall time, and no kernel compiles in both processes (docs/model.md, "Compiled
+    kernels").
     """
     setup, tab, cs, chain, st = _example_arguments(params)
     pts = tab.points
@@ -510,12 +510,12 @@ def compile_plan(params: Parameters) -> tuple[tuple[CompileStep, ...],
     sigma_zz = pts.sigma[:, 2]
     material = (
         compile_step("state terms", calls["terms_of"]),
-        compile_step("stress rate", calls["stress_rate_of"]),
         compile_step("rates", calls["rates_of"]),
         compile_step("implicit plastic step", calls["implicit_plastic_step"]),
-        compile_step("macro step", calls["predict_points"]),
+        compile_step("macro step", calls["predict_points"], after=("stress rate",)),
+        compile_step("full update", calls["euler_point"], calls["commit_update"]),
         compile_step("time loop", (advance_column, (cs, chain, setup, tab, st, 1.0)),
-                     after=("chain", "full update")),
+                     after=("chain", "macro opening", "branch solve")),
     )
     rest = (
         compile_step("chain",
@@ -528,13 +528,13 @@ def compile_plan(params: Parameters) -> tuple[tuple[CompileStep, ...],
                      (wall_friction_step, (chain, st.v, st.bound, cs.trib, cs.v_ref, 1.0,
                                            st.tau_nodes)),
                      (close_gaps, (chain, st.w, st.v))),
-        compile_step("column start", (start_column, (cs, chain, setup, tab, st, 1.0))),
-        compile_step("tablet start", calls["tablet_start"], calls["open_macro"],
-                     calls["invert"], after=("state terms", "stress rate")),
+        compile_step("stress rate", calls["stress_rate_of"], calls["tangent"],
+                     after=("state terms",)),
+        compile_step("macro opening", calls["open_macro"], calls["invert"]),
         compile_step("branch solve", calls["branch_rate"], calls["begin_update"],
                      after=("rates",)),
-        compile_step("full update", calls["euler_point"], calls["commit_update"],
-                     after=("implicit plastic step",)),
+        compile_step("tablet start", calls["tablet_start"]),
+        compile_step("column start", (start_column, (cs, chain, setup, tab, st, 1.0))),
     )
     return material, rest
 

@@ -329,6 +329,7 @@ def example_calls(s: TabletSetup, t: TabletState, work: np.ndarray,
     return {
         "terms_of": (terms_of, (m, p.y[0], p.terms[0])),
         "stress_rate_of": (stress_rate_of, (m, p.y[0], p.info[0], p.D[0])),
+        "tangent": (tangent, (p.info[0], t.w_J)),
         "rates_of": (rates_of, (m, p.y[0], p.info[0], p.D[0], ydot)),
         "implicit_plastic_step": (implicit_plastic_step, (m, ydot, np.empty(6), 1.0,
                                                           np.empty(INFO_SIZE), ydot, p.y[0],

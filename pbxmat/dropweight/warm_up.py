@@ -8,18 +8,20 @@ cache every kernel another process has compiled before it reaches it.  :func:`co
 therefore starts two processes that compile the model's plan (:func:`compile_plan`), two lists
 of steps, one per process, each step compiling some kernels for the types an evaluation calls
 them with: for the column (``pbxmat.dropweight.column.compile_plan``) one process compiles
-the material kernels the others call and then the time loop ``advance_column`` (whose own
-typing, lowering and LLVM passes, about a third of that process's time, nobody can share),
-the other the hot spots (``pbxmat.dropweight.points.compile_hot_spots``), what only the time
-loop calls, the column's and the tablet's start and full update, and then the points'
-kernels along a compression ramp (``pbxmat.dropweight.points.compile_points``).  A step that
-calls kernels of the other process's steps waits until they are done (``CompileStep.after``),
-so no kernel of the plan compiles twice and what each process does does not depend on which
-is faster; the r-z model's plan is its time loop in one process and its start and the points
-in the other.  This process only waits and loads the kernels from the cache afterwards.
-Both write the same cache (numba writes each file under a temporary name and renames it).
-Afterwards every kernel of an evaluation loads from the cache (``tests/test_warm_up.py``
-checks that the steps compile the types an evaluation calls, and each planned kernel once).
+the material kernels the others call, the full update's Euler step and commit, and then the
+time loop ``advance_column`` (whose own typing, lowering and LLVM passes, about a third of
+that process's time, nobody can share), the other the hot spots
+(``pbxmat.dropweight.points.compile_hot_spots``), what only the time loop calls, the stress
+rate, the macro opening, the branch solve, the tablet's and the column's start, and then the
+points' kernels along a compression ramp (``pbxmat.dropweight.points.compile_points``).  A
+step that calls kernels of the other process's steps waits until they are done
+(``CompileStep.after``), so no kernel of the plan compiles twice and what each process does
+does not depend on which is faster; the r-z model's plan is its time loop in one process and
+the hot spots, its start and the points in the other.  This process only waits and loads
+the kernels from the cache afterwards.  Both write the same cache (numba writes each file
+under a temporary name and renames it).  Afterwards every kernel of an evaluation loads from
+the cache (``tests/test_warm_up.py`` checks that the steps compile the types an evaluation
+calls, and each planned kernel once).
 
 The compiled code is the same either way: the parallel compile changes how long the first run
 waits, not what it computes.  Should a compiling process fail, the other stops waiting for
