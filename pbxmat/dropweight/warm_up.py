@@ -82,8 +82,8 @@ def _compile_part(model: str, params: Parameters, number: int, progress: list[c_
     """The compiling process ``number`` (0 or 1) of ``model``'s plan, which it builds itself
     (the waiting process builds nothing, and a spawned process needs only picklable
     arguments): run its steps in turn, each once the steps of the other process it waits for
-    are done (``progress[k]``: how many steps of process k are; or that process failed: then
-    this one compiles what they would have), counting its own; with the signals of a child of
+    are done (``progress[k]``: how many steps of process k are done; or that process failed:
+    then this one compiles what they would have), counting its own; with the signals of a child of
     ``parent`` (its pid; ``pbxmat.processes.start_child``: it ends on Ctrl-C, SIGTERM or
     SIGHUP of the waiting process, and with it).  A failure sets ``failed`` and ends it with
     exit code 1 and no traceback (its kernels then compile where they are first called, and
